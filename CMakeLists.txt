@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.22)
+project(palsim VERSION 0.1.0 LANGUAGES CXX)
+
+# Every folder is one library target (see README "Layout"); targets are declared through
+# palsim_add_library() in cmake/palsim.cmake so that flags and dependencies stay explicit.
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(PALSIM_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(PALSIM_BUILD_TESTS "Build the GoogleTest suites" ON)
+
+include(cmake/palsim.cmake)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_subdirectory(sim)
+add_subdirectory(tools)
+
+if(PALSIM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,17 @@
+include(GoogleTest)
+
+# Lens models: typed suite over every model, the built-in PAL calibration, OpenCV references.
+set(_camera_tests camera/camera_models_test.cpp camera/pal_calibration_test.cpp)
+palsim_add_test(camera_tests SOURCES ${_camera_tests} DEPS palsim_camera palsim_io)
+
+find_package(OpenCV REQUIRED COMPONENTS core calib3d ccalib)
+palsim_add_test(opencv_reference_tests SOURCES camera/opencv_reference_test.cpp
+                DEPS palsim_camera opencv_core opencv_calib3d opencv_ccalib)
+
+palsim_add_test(io_tests SOURCES io/calibration_io_test.cpp DEPS palsim_io)
+
+palsim_add_test(cli_tests SOURCES cli/camera_cli_test.cpp DEPS palsim_io)
+add_dependencies(cli_tests palsim)
+
+# Module layering of DESIGN (README "Layout"): checked on every run, not by memory.
+add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages palsim needs to build and test. Idempotent: when everything is
+# present it only asks dpkg and returns within a second. Needs root (or sudo) to install.
+set -euo pipefail
+
+PACKAGES=(
+  # toolchain
+  cmake g++ ninja-build pkg-config
+  # libraries of the whole project
+  libeigen3-dev          # linear algebra everywhere
+  libopencv-dev          # image I/O, KLT front end, cv::fisheye / cv::projectPoints references
+  libopencv-contrib-dev  # cv::omnidir (ccalib), reference for the MEI model in tests
+  libceres-dev           # VIO back end
+  libembree-dev          # ray casting (render/ only)
+  libopenexr-dev         # float range maps (render/ only)
+  libtinygltf-dev        # glTF scenes (scenes/ only)
+  nlohmann-json3-dev     # JSON output of the CLI (and tinygltf's JSON parser)
+  libyaml-cpp-dev        # Kalibr yaml and palsim configs (flow sequences)
+  libcli11-dev           # command line
+  libgtest-dev libgmock-dev  # tests
+  libbenchmark-dev       # benchmarks
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]} == 0)); then
+  echo "setup: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+echo "setup: installing ${missing[*]}"
+SUDO=()
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null 2>&1; then SUDO=(sudo); else
+    echo "setup: need root (or sudo) to install: ${missing[*]}" >&2; exit 1
+  fi
+fi
+export DEBIAN_FRONTEND=noninteractive
+"${SUDO[@]}" apt-get update -qq
+"${SUDO[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "setup: done"
