@@ -10,8 +10,9 @@ palsim_add_test(opencv_reference_tests SOURCES camera/opencv_reference_test.cpp
 
 palsim_add_test(io_tests SOURCES io/calibration_io_test.cpp DEPS palsim_io)
 
-palsim_add_test(cli_tests SOURCES cli/camera_cli_test.cpp DEPS palsim_io)
+palsim_add_test(cli_tests SOURCES cli/camera_cli_test.cpp DEPS palsim_io nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests palsim)
 
 # Module layering of DESIGN (README "Layout"): checked on every run, not by memory.
 add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME layering_selftest COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering_selftest.sh)

@@ -124,8 +124,10 @@ bool ScaramuzzaCamera<Scalar>::projectModel(const Vec3<Scalar>& ray, Vec2<Scalar
     r = rho_max_ * atan2(n, z) / theta_limit_;
   }
   if (!(r > lo && r < hi)) r = Scalar(0.5) * (lo + hi);
-  const Scalar tol = solverTolerance<Scalar>() * (Scalar(1) + rho_max_);
+  // Stop at a few ulps of rho itself (a tolerance relative to rho_max would cost ~1e-2 px in float).
+  const Scalar eps4 = Scalar(4) * std::numeric_limits<Scalar>::epsilon();
   for (int it = 0; it < 200; ++it) {
+    const Scalar tol = eps4 * (Scalar(1) + r);
     const Scalar h = n * poly(r) + z * r;
     (h < Scalar(0) ? lo : hi) = r;
     const Scalar dh = n * polyDerivative(r) + z;

@@ -1,0 +1,87 @@
+// The built-in PAL calibration (the LF-VIO paper's camera) against the figures the paper and its
+// public configuration give: 160 px and 500 px from the centre are 38.1 deg and 116.8 deg from the
+// optical axis, and 90 deg lies at about 377 px.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/camera/lens_info.h"
+#include "sim/io/calibration_io.h"
+
+namespace palsim {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+const char* kPalFile = PALSIM_SOURCE_DIR "/config/calib/pal_camodocal.yaml";
+
+// Mean angle from the axis of the pixels at radius r around the lens centre.
+double meanThetaAtRadiusDeg(const camera::ScaramuzzaCamera<double>& cam, double r) {
+  double sum = 0;
+  const int n = 720;
+  for (int i = 0; i < n; ++i) {
+    const double phi = 2 * M_PI * i / n;
+    Eigen::Vector3d f;
+    cam.unproject(Eigen::Vector2d(cam.cx() + r * std::cos(phi), cam.cy() + r * std::sin(phi)), &f);
+    EXPECT_TRUE(f.allFinite());
+    sum += camera::thetaOfRay(f);
+  }
+  return sum / n / kDeg;
+}
+
+TEST(PalCalibration, AnglesAtTheMaskRadiiAndNinetyDegrees) {
+  const io::Calibration calib = io::readCalibration(kPalFile);
+  ASSERT_EQ(calib.camera.modelName(), "scaramuzza");
+  const auto& cam = std::get<camera::ScaramuzzaCamera<double>>(calib.camera.model());
+  EXPECT_EQ(cam.width(), 1280);
+  EXPECT_EQ(cam.height(), 960);
+  EXPECT_NEAR(meanThetaAtRadiusDeg(cam, 160), 38.1, 0.1);
+  EXPECT_NEAR(meanThetaAtRadiusDeg(cam, 500), 116.8, 0.1);
+  const camera::RingResolution r90 = camera::ringResolution(calib.camera, M_PI / 2);
+  EXPECT_NEAR(r90.radius_px, 377, 1);
+  // The band comes from LF-VIO's mask keys (160..500 px).
+  EXPECT_NEAR(calib.camera.thetaMinRad() / kDeg, 38.1, 0.1);
+  EXPECT_NEAR(calib.camera.thetaMaxRad() / kDeg, 116.8, 0.1);
+}
+
+TEST(PalCalibration, LensTable) {
+  const io::Calibration calib = io::readCalibration(kPalFile);
+  const camera::LensInfo info = camera::computeLensInfo(calib.camera);
+  EXPECT_NEAR(info.inner.radius_px, 160, 0.5);
+  EXPECT_NEAR(info.outer.radius_px, 500, 0.5);
+  ASSERT_TRUE(info.radius_at_90deg_px.has_value());
+  EXPECT_NEAR(*info.radius_at_90deg_px, 377, 1);
+  // About half of the annulus lies past 90 deg: pi (500^2 - 377^2) / pi (500^2 - 160^2) = 0.48.
+  EXPECT_NEAR(info.negative_plane_share, (500.0 * 500 - 377.0 * 377) / (500.0 * 500 - 160.0 * 160), 0.01);
+  // The valid pixels are the annulus: pi (500^2 - 160^2) = 704,000 px, to within its perimeter.
+  EXPECT_NEAR(double(info.valid_pixels), M_PI * (500.0 * 500 - 160.0 * 160), 2 * M_PI * 660);
+  // The resolution range the renderer and tracker must live with (LF-VIO: 2.8 .. 8.7 px/deg).
+  EXPECT_GT(info.inner.radial_px_per_deg, 2.0);
+  EXPECT_LT(info.outer.tangential_px_per_deg, 10.0);
+}
+
+// Exactness of the Scaramuzza projection: it inverts the polynomial itself, not only the fitted
+// inverse polynomial (whose own error on this lens is ~0.1 px).
+TEST(PalCalibration, ProjectionIsExactToThePolynomial) {
+  const io::Calibration calib = io::readCalibration(kPalFile);
+  const auto& cam = std::get<camera::ScaramuzzaCamera<double>>(calib.camera.model());
+  double max_err = 0, max_inv_poly_err = 0;
+  for (double r = 160; r <= 500; r += 0.5) {
+    const Eigen::Vector2d px(cam.cx() + r * std::cos(r), cam.cy() + r * std::sin(r));
+    Eigen::Vector3d f;
+    ASSERT_TRUE(cam.unproject(px, &f));
+    Eigen::Vector2d back;
+    ASSERT_TRUE(cam.project(f, &back));
+    max_err = std::max(max_err, (back - px).norm());
+    // What the inverse polynomial alone gives (the shortcut every camodocal user takes):
+    const double elev = std::atan2(-f.z(), std::hypot(f.x(), f.y()));
+    double rho = 0;
+    for (int i = int(cam.invPoly().size()) - 1; i >= 0; --i) rho = rho * elev + cam.invPoly()(i);
+    max_inv_poly_err = std::max(max_inv_poly_err, std::abs(rho - r));
+  }
+  std::printf("PAL: exact projection round trip %.3g px; inverse polynomial alone %.3g px\n", max_err,
+              max_inv_poly_err);
+  EXPECT_LT(max_err, 1e-6);
+}
+
+}  // namespace
+}  // namespace palsim

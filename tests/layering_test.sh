@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Checks the module layering (README "Layout"): fails, naming the file and line, if
+#  - vio/ includes render/, scenes/, trajectories/ or sim/sequence/
+#  - the foundation (sim/camera, sim/imu, sim/io) includes anything above it
+#  - render/ includes anything from sim/
+#  - a file outside render/ includes Embree or OpenEXR, or outside scenes/ includes tinygltf.
+# Usage: layering_test.sh REPO_ROOT
+set -u
+root=${1:?usage: layering_test.sh REPO_ROOT}
+cd "$root" || exit 2
+fail=0
+src_files() { find "$@" -type f \( -name '*.h' -o -name '*.hpp' -o -name '*.cpp' -o -name '*.cc' \) 2>/dev/null; }
+check() {  # check DESCRIPTION REGEX DIR...
+  local what=$1 re=$2; shift 2
+  local hits
+  hits=$(src_files "$@" | xargs -r grep -nE "$re" 2>/dev/null)
+  if [ -n "$hits" ]; then
+    echo "layering violation: $what"
+    echo "$hits" | sed 's/^/  /'
+    fail=1
+  fi
+}
+inc='^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]'
+check "vio/ must not include render/, scenes/, trajectories/ or sim/sequence/" \
+  "${inc}(render|scenes|trajectories|sim/sequence)/" vio
+check "the foundation (sim/camera, sim/imu, sim/io) must not include the modules above it" \
+  "${inc}(render|scenes|trajectories|vio|sim/sequence|tools)/" sim/camera sim/imu sim/io
+check "render/ must not include sim/ (it casts the rays it is handed)" "${inc}sim/" render
+# Files outside render/ (and outside build/, .git/):
+mapfile -t not_render < <(find . \( -path ./build -o -path ./.git -o -path ./render \) -prune -o -type f \
+  \( -name '*.h' -o -name '*.hpp' -o -name '*.cpp' -o -name '*.cc' \) -print)
+mapfile -t not_scenes < <(find . \( -path ./build -o -path ./.git -o -path ./scenes \) -prune -o -type f \
+  \( -name '*.h' -o -name '*.hpp' -o -name '*.cpp' -o -name '*.cc' \) -print)
+if ((${#not_render[@]})); then
+  hits=$(grep -nE "${inc}(embree[0-9]*/|OpenEXR/|Imath/|Imf[A-Za-z]*\.h)" "${not_render[@]}" 2>/dev/null)
+  [ -n "$hits" ] && { echo "layering violation: only render/ may include Embree or OpenEXR"; echo "$hits" | sed 's/^/  /'; fail=1; }
+fi
+if ((${#not_scenes[@]})); then
+  hits=$(grep -nE "${inc}tiny_gltf" "${not_scenes[@]}" 2>/dev/null)
+  [ -n "$hits" ] && { echo "layering violation: only scenes/ may include tinygltf"; echo "$hits" | sed 's/^/  /'; fail=1; }
+fi
+if [ $fail -eq 0 ]; then echo "layering: ok"; fi
+exit $fail

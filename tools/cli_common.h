@@ -1,0 +1,18 @@
+// Small pieces shared by the subcommands of the palsim CLI.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace palsim::cli {
+
+/// Bad input that main() turns into "palsim: error: ..." and exit code 1.
+class InputError : public std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// The built-in PAL calibration (the LF-VIO paper's camera) shipped with the repo.
+/// PALSIM_DATA_DIR overrides where the repo's data lives.
+std::string builtinCalibrationPath();
+
+}  // namespace palsim::cli

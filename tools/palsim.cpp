@@ -1,0 +1,34 @@
+// palsim: synthetic PAL / fisheye data with exact ground truth, and a VIO to run on it.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+
+#include "tools/camera_command.h"
+#include "tools/cli_common.h"
+
+namespace palsim::cli {
+std::string builtinCalibrationPath() {
+  const char* data = std::getenv("PALSIM_DATA_DIR");
+  const std::string root = data && *data ? data : PALSIM_SOURCE_DIR;
+  return root + "/config/calib/pal_camodocal.yaml";
+}
+}  // namespace palsim::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"palsim " PALSIM_VERSION
+               ": a simulator of panoramic annular (PAL), fisheye and catadioptric cameras with IMU and "
+               "exact ground truth, and a VIO for them"};
+  app.set_version_flag("--version", std::string("palsim ") + PALSIM_VERSION);
+  app.require_subcommand(1);
+  palsim::cli::addCameraCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "palsim: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
