@@ -131,18 +131,18 @@ TYPED_TEST(CameraModelTest, JacobiansMatchCentralDifferences) {
     }
     const auto p0 = cam.params();
     for (int k = 0; k < p0.size(); ++k) {
-      const double h = 1e-3 / std::max(J_par.col(k).norm(), 1e-9);
+      const double hp = 1e-3 / std::max(J_par.col(k).norm(), 1e-9);
       TypeParam cp = cam, cm = cam;
       auto pp_par = p0, pm_par = p0;
-      pp_par(k) += h;
-      pm_par(k) -= h;
+      pp_par(k) += hp;
+      pm_par(k) -= hp;
       cp.setParams(pp_par);
       cm.setParams(pm_par);
       Eigen::Vector2d pp, pm;
       cp.project(f, &pp);
       cm.project(f, &pm);
       ASSERT_TRUE(pp.allFinite() && pm.allFinite()) << "param " << k;
-      const Eigen::Vector2d num = (pp - pm) / (2 * h);
+      const Eigen::Vector2d num = (pp - pm) / (2 * hp);
       const double rel = (num - J_par.col(k)).norm() / std::max(J_par.col(k).norm(), 1e-3);
       max_rel_param = std::max(max_rel_param, rel);
       EXPECT_LT(rel, 1e-5) << "d px / d param_" << k << " at " << f.transpose() << "\nanalytic "

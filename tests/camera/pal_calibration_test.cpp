@@ -50,10 +50,23 @@ TEST(PalCalibration, LensTable) {
   EXPECT_NEAR(info.outer.radius_px, 500, 0.5);
   ASSERT_TRUE(info.radius_at_90deg_px.has_value());
   EXPECT_NEAR(*info.radius_at_90deg_px, 377, 1);
-  // About half of the annulus lies past 90 deg: pi (500^2 - 377^2) / pi (500^2 - 160^2) = 0.48.
-  EXPECT_NEAR(info.negative_plane_share, (500.0 * 500 - 377.0 * 377) / (500.0 * 500 - 160.0 * 160), 0.01);
-  // The valid pixels are the annulus: pi (500^2 - 160^2) = 704,000 px, to within its perimeter.
-  EXPECT_NEAR(double(info.valid_pixels), M_PI * (500.0 * 500 - 160.0 * 160), 2 * M_PI * 660);
+  // The valid pixels are the 160..500 px annulus clipped by the 960 px image height, and the
+  // negative plane is its part beyond the 90 deg radius: count both directly from the pixel radii
+  // (only pixels within ~1e-9 px of a circle could disagree).
+  const auto& cam = std::get<camera::ScaramuzzaCamera<double>>(calib.camera.model());
+  long annulus = 0, beyond90 = 0;
+  for (int v = 0; v < cam.height(); ++v)
+    for (int u = 0; u < cam.width(); ++u) {
+      const double r = std::hypot(u - cam.cx(), v - cam.cy());
+      if (r >= 160 && r <= 500) {
+        ++annulus;
+        if (r > *info.radius_at_90deg_px) ++beyond90;
+      }
+    }
+  EXPECT_NEAR(double(info.valid_pixels), double(annulus), 4);
+  EXPECT_NEAR(info.negative_plane_share, double(beyond90) / double(annulus), 1e-3);
+  // About half of the annulus: pi (500^2 - 377^2) / pi (500^2 - 160^2) = 0.48 without clipping.
+  EXPECT_NEAR(info.negative_plane_share, 0.48, 0.03);
   // The resolution range the renderer and tracker must live with (LF-VIO: 2.8 .. 8.7 px/deg).
   EXPECT_GT(info.inner.radial_px_per_deg, 2.0);
   EXPECT_LT(info.outer.tangential_px_per_deg, 10.0);
@@ -65,10 +78,11 @@ TEST(PalCalibration, ProjectionIsExactToThePolynomial) {
   const io::Calibration calib = io::readCalibration(kPalFile);
   const auto& cam = std::get<camera::ScaramuzzaCamera<double>>(calib.camera.model());
   double max_err = 0, max_inv_poly_err = 0;
-  for (double r = 160; r <= 500; r += 0.5) {
+  for (double r = 160.25; r < 500; r += 0.5) {
     const Eigen::Vector2d px(cam.cx() + r * std::cos(r), cam.cy() + r * std::sin(r));
+    if (!cam.geometry().inImage(px)) continue;
     Eigen::Vector3d f;
-    ASSERT_TRUE(cam.unproject(px, &f));
+    ASSERT_TRUE(cam.unproject(px, &f)) << px.transpose();
     Eigen::Vector2d back;
     ASSERT_TRUE(cam.project(f, &back));
     max_err = std::max(max_err, (back - px).norm());

@@ -12,7 +12,7 @@
 
 namespace {
 
-struct Run {
+struct RunResult {
   int exit_code = -1;
   std::string out;  // stdout and stderr
 };
@@ -23,13 +23,13 @@ std::string bin() {
 }
 
 // Runs `palsim ARGS` with the given stdin; captures stdout+stderr (stderr only if merge).
-Run run(const std::string& args, const std::string& input = "", bool merge_stderr = true) {
+RunResult run(const std::string& args, const std::string& input = "", bool merge_stderr = true) {
   const auto dir = std::filesystem::temp_directory_path() / ("palsim_cli_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const auto in = dir / "stdin.txt";
   std::ofstream(in) << input;
   const std::string cmd = bin() + " " + args + " < " + in.string() + (merge_stderr ? " 2>&1" : " 2>/dev/null");
-  Run r;
+  RunResult r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
   std::array<char, 4096> buf;
@@ -41,13 +41,13 @@ Run run(const std::string& args, const std::string& input = "", bool merge_stder
 }
 
 TEST(CameraCli, HelpListsTheSubcommands) {
-  const Run r = run("camera --help");
+  const RunResult r = run("camera --help");
   EXPECT_EQ(r.exit_code, 0) << r.out;
   for (const char* sub : {"info", "mask", "project", "unproject"}) EXPECT_NE(r.out.find(sub), std::string::npos);
 }
 
 TEST(CameraCli, InfoJsonOfTheBuiltInPal) {
-  const Run r = run("camera info --json", "", false);
+  const RunResult r = run("camera info --json", "", false);
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j.at("model"), "scaramuzza");
@@ -62,7 +62,7 @@ TEST(CameraCli, InfoJsonOfTheBuiltInPal) {
 }
 
 TEST(CameraCli, InfoTableNamesEveryFigure) {
-  const Run r = run("camera info");
+  const RunResult r = run("camera info");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   for (const char* key : {"scaramuzza", "1280 x 960", "valid band", "inner edge", "outer edge", "theta = 90 deg",
                           "negative plane", "radial [px/deg]", "tangential [px/deg]"})
@@ -71,7 +71,7 @@ TEST(CameraCli, InfoTableNamesEveryFigure) {
 
 TEST(CameraCli, ProjectAndUnprojectRoundTrip) {
   // Pixels on the annulus, both sides of 90 deg, and one in the blind centre.
-  const Run lift = run("camera unproject", "900 486\n645 100\n300.5 700.25\n645.1 486\n", false);
+  const RunResult lift = run("camera unproject", "900 486\n645 100\n300.5 700.25\n645.1 486\n", false);
   ASSERT_EQ(lift.exit_code, 0) << lift.out;
   std::istringstream ls(lift.out);
   std::ostringstream rays;
@@ -86,7 +86,7 @@ TEST(CameraCli, ProjectAndUnprojectRoundTrip) {
     if (ok) rays << x << " " << y << " " << z << "\n";
   }
   EXPECT_EQ(valid, (std::vector<int>{1, 1, 1, 0}));  // the centre is inside the 160 px blind spot
-  const Run back = run("camera project", rays.str(), false);
+  const RunResult back = run("camera project", rays.str(), false);
   ASSERT_EQ(back.exit_code, 0) << back.out;
   std::istringstream bs(back.out);
   for (const auto& [u0, v0] : {std::pair{900.0, 486.0}, {645.0, 100.0}, {300.5, 700.25}}) {
@@ -97,7 +97,7 @@ TEST(CameraCli, ProjectAndUnprojectRoundTrip) {
     EXPECT_NEAR(u, u0, 1e-6);  // 17 digits of the bearing carry the pixel to ~1e-12 px
     EXPECT_NEAR(v, v0, 1e-6);
   }
-  const Run proj = run("camera project --precision 17", "0 0 1\n1 0 0\n0 0 -1\n", false);
+  const RunResult proj = run("camera project --precision 17", "0 0 1\n1 0 0\n0 0 -1\n", false);
   ASSERT_EQ(proj.exit_code, 0) << proj.out;
   std::istringstream ps(proj.out);
   std::string u, v;
@@ -112,7 +112,7 @@ TEST(CameraCli, ProjectAndUnprojectRoundTrip) {
 }
 
 TEST(CameraCli, BadInputGetsAClearError) {
-  Run r = run("camera info /nonexistent/calib.yaml");
+  RunResult r = run("camera info /nonexistent/calib.yaml");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.out.find("/nonexistent/calib.yaml"), std::string::npos) << r.out;
   r = run("camera project", "1 2 3\n1 2\n");
@@ -124,7 +124,7 @@ TEST(CameraCli, BadInputGetsAClearError) {
 
 TEST(CameraCli, MaskWritesAPng) {
   const auto out = std::filesystem::temp_directory_path() / ("palsim_mask_" + std::to_string(::getpid()) + ".png");
-  const Run r = run("camera mask --out " + out.string());
+  const RunResult r = run("camera mask --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   std::ifstream f(out, std::ios::binary);
   char sig[8] = {};
