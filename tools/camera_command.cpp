@@ -31,7 +31,8 @@ nlohmann::json ringJson(const camera::RingResolution& r) {
   return {{"theta_deg", r.theta_deg},
           {"radius_px", r.radius_px},
           {"radial_px_per_deg", r.radial_px_per_deg},
-          {"tangential_px_per_deg", r.tangential_px_per_deg}};
+          {"tangential_px_per_deg", r.tangential_px_per_deg},
+          {"azimuthal_px_per_deg", r.azimuthal_px_per_deg}};
 }
 
 void printInfo(const CameraOptions& opt) {
@@ -79,16 +80,19 @@ void printInfo(const CameraOptions& opt) {
     std::printf("annular mask      centre (%.3f, %.3f), radius %.1f .. %.1f px (LF-VIO mask keys)\n",
                 calib.mask->center_x, calib.mask->center_y, calib.mask->min_r, calib.mask->max_r);
   }
-  std::printf("                  radius [px]  theta [deg]  radial [px/deg]  tangential [px/deg]\n");
+  std::printf("                  radius [px]  theta [deg]  radial [px/deg]  tangential [px/deg]  "
+              "azimuthal [px/deg]\n");
   for (const auto& [name, ring] : {std::pair{"inner edge", info.inner}, std::pair{"outer edge", info.outer}}) {
-    std::printf("%-16s  %11.2f  %11.2f  %15.3f  %19.3f\n", name, ring.radius_px, ring.theta_deg,
-                ring.radial_px_per_deg, ring.tangential_px_per_deg);
+    std::printf("%-16s  %11.2f  %11.2f  %15.3f  %19.3f  %18.3f\n", name, ring.radius_px, ring.theta_deg,
+                ring.radial_px_per_deg, ring.tangential_px_per_deg, ring.azimuthal_px_per_deg);
   }
   if (info.radius_at_90deg_px) {
     std::printf("theta = 90 deg    at %.2f px from the principal point\n", *info.radius_at_90deg_px);
   } else {
     std::printf("theta = 90 deg    outside the model domain\n");
   }
+  std::printf("(radial: along the meridian; tangential: per degree of arc across it; azimuthal: per "
+              "degree of azimuth)\n");
   std::printf("valid pixels      %ld, %.1f %% of them on the negative plane (z < 0)\n", info.valid_pixels,
               100.0 * info.negative_plane_share);
 }

@@ -35,14 +35,16 @@ RingResolution ringResolution(const Camera& camera, double theta_rad) {
     ring.radius_px += (px - pp).norm();
     ring.radial_px_per_deg += (J * e_theta).norm() / kDegPerRad;
     ring.tangential_px_per_deg += (J * e_phi).norm() / kDegPerRad;
+    ring.azimuthal_px_per_deg += (J * e_phi).norm() * st / kDegPerRad;  // d f / d phi = sin(theta) e_phi
     ++n;
   }
   if (n == kAzimuths) {
     ring.radius_px /= n;
     ring.radial_px_per_deg /= n;
     ring.tangential_px_per_deg /= n;
+    ring.azimuthal_px_per_deg /= n;
   } else {
-    ring = RingResolution{ring.theta_deg, 0, 0, 0};
+    ring = RingResolution{ring.theta_deg, 0, 0, 0, 0};
   }
   return ring;
 }

@@ -16,6 +16,8 @@ struct RingResolution {
   double radius_px = 0;           ///< mean distance of the ring's pixels from the principal point
   double radial_px_per_deg = 0;   ///< pixels per degree along the meridian (theta direction)
   double tangential_px_per_deg = 0;  ///< pixels per degree of arc across the meridian
+  double azimuthal_px_per_deg = 0;   ///< pixels per degree of azimuth (= radius * pi / 180 for a
+                                     ///< radially symmetric lens; the figure the LF-VIO paper quotes)
 };
 
 struct LensInfo {

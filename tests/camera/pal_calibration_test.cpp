@@ -67,9 +67,12 @@ TEST(PalCalibration, LensTable) {
   EXPECT_NEAR(info.negative_plane_share, double(beyond90) / double(annulus), 1e-3);
   // About half of the annulus: pi (500^2 - 377^2) / pi (500^2 - 160^2) = 0.48 without clipping.
   EXPECT_NEAR(info.negative_plane_share, 0.48, 0.03);
-  // The resolution range the renderer and tracker must live with (LF-VIO: 2.8 .. 8.7 px/deg).
-  EXPECT_GT(info.inner.radial_px_per_deg, 2.0);
-  EXPECT_LT(info.outer.tangential_px_per_deg, 10.0);
+  // The resolution LF-VIO quotes for this lens, 2.8 .. 8.7 px per degree, is per degree of azimuth:
+  // 2 pi r / 360 at r = 160 and 500 px (exact for this lens, whose affine part is the identity).
+  EXPECT_NEAR(info.inner.azimuthal_px_per_deg, 160 * M_PI / 180, 1e-6);
+  EXPECT_NEAR(info.outer.azimuthal_px_per_deg, 500 * M_PI / 180, 1e-6);
+  // Per degree of arc across the meridian it is r / sin(theta) * pi / 180.
+  EXPECT_NEAR(info.outer.tangential_px_per_deg, 500 / std::sin(info.outer.theta_deg * kDeg) * M_PI / 180, 1e-6);
 }
 
 // Exactness of the Scaramuzza projection: it inverts the polynomial itself, not only the fitted
