@@ -22,7 +22,13 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(TBB REQUIRED)
 
+add_subdirectory(scenes)
+add_subdirectory(render)
 add_subdirectory(sim)
 add_subdirectory(tools)
 

@@ -1,2 +1,3 @@
 add_subdirectory(camera)
 add_subdirectory(io)
+add_subdirectory(sequence)

@@ -16,3 +16,11 @@ add_dependencies(cli_tests palsim)
 # Module layering of DESIGN (README "Layout"): checked on every run, not by memory.
 add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME layering_selftest COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering_selftest.sh)
+
+# Scenes: glTF loader, textures, the built-in room.
+palsim_add_test(scenes_tests SOURCES scenes/gltf_loader_test.cpp scenes/texture_test.cpp
+                scenes/palvio_room_test.cpp DEPS palsim_scenes nlohmann_json::nlohmann_json)
+
+# Renderer: geometry exactness against the lens models, determinism.
+palsim_add_test(render_tests SOURCES render/render_geometry_test.cpp
+                DEPS palsim_render palsim_sequence palsim_io)

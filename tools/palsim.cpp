@@ -5,6 +5,7 @@
 #include <exception>
 
 #include "tools/camera_command.h"
+#include "tools/render_command.h"
 #include "tools/cli_common.h"
 
 namespace palsim::cli {
@@ -22,6 +23,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("palsim ") + PALSIM_VERSION);
   app.require_subcommand(1);
   palsim::cli::addCameraCommand(app);
+  palsim::cli::addRenderCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

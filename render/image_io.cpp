@@ -1,0 +1,125 @@
+#include "render/image_io.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace palsim::render {
+
+namespace {
+
+void commit(const std::string& tmp, const std::string& path) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw ImageIoError(path + ": cannot move the finished file into place");
+  }
+}
+
+Imf::Header makeHeader(int width, int height, const std::string& quantity) {
+  Imf::Header header(width, height);
+  header.compression() = Imf::ZIP_COMPRESSION;
+  if (!quantity.empty()) header.insert("palsim_quantity", Imf::StringAttribute(quantity));
+  return header;
+}
+
+}  // namespace
+
+void writePng(const std::string& path, int width, int height, int channels, const std::vector<std::uint8_t>& pixels) {
+  if ((channels != 1 && channels != 3) || pixels.size() != size_t(width) * height * channels)
+    throw ImageIoError(path + ": expected " + std::to_string(width) + "x" + std::to_string(height) + "x1 or x3 pixels");
+  cv::Mat img(height, width, channels == 1 ? CV_8UC1 : CV_8UC3, const_cast<std::uint8_t*>(pixels.data()));
+  cv::Mat bgr;
+  if (channels == 3) cv::cvtColor(img, bgr, cv::COLOR_RGB2BGR);
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".png", channels == 3 ? bgr : img, bytes, {cv::IMWRITE_PNG_COMPRESSION, 3}))
+    throw ImageIoError(path + ": PNG encoding failed");
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw ImageIoError(path + ": cannot open for writing");
+    f.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    if (!f) throw ImageIoError(path + ": write failed");
+  }
+  commit(tmp, path);
+}
+
+void writeExr(const std::string& path, int width, int height, const std::vector<float>& values, const std::string& channel,
+              const std::string& quantity) {
+  if (values.size() != size_t(width) * height) throw ImageIoError(path + ": pixel count does not match the size");
+  const std::string tmp = path + ".tmp";
+  try {
+    Imf::Header header = makeHeader(width, height, quantity);
+    header.channels().insert(channel, Imf::Channel(Imf::FLOAT));
+    Imf::OutputFile file(tmp.c_str(), header);
+    Imf::FrameBuffer fb;
+    fb.insert(channel, Imf::Slice(Imf::FLOAT, (char*)values.data(), sizeof(float), sizeof(float) * width));
+    file.setFrameBuffer(fb);
+    file.writePixels(height);
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw ImageIoError(path + ": " + e.what());
+  }
+  commit(tmp, path);
+}
+
+void writeExrVector(const std::string& path, int width, int height, const std::vector<Eigen::Vector3f>& values,
+                    const std::string& quantity) {
+  if (values.size() != size_t(width) * height) throw ImageIoError(path + ": pixel count does not match the size");
+  const std::string tmp = path + ".tmp";
+  try {
+    Imf::Header header = makeHeader(width, height, quantity);
+    for (const char* c : {"R", "G", "B"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
+    Imf::OutputFile file(tmp.c_str(), header);
+    Imf::FrameBuffer fb;
+    const char* base = reinterpret_cast<const char*>(values.data());
+    const size_t xs = sizeof(Eigen::Vector3f), ys = xs * width;
+    fb.insert("R", Imf::Slice(Imf::FLOAT, (char*)base, xs, ys));
+    fb.insert("G", Imf::Slice(Imf::FLOAT, (char*)base + sizeof(float), xs, ys));
+    fb.insert("B", Imf::Slice(Imf::FLOAT, (char*)base + 2 * sizeof(float), xs, ys));
+    file.setFrameBuffer(fb);
+    file.writePixels(height);
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw ImageIoError(path + ": " + e.what());
+  }
+  commit(tmp, path);
+}
+
+std::vector<float> readExr(const std::string& path, int* width, int* height, const std::string& channel) {
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imath::Box2i dw = file.header().dataWindow();
+    const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
+    if (!file.header().channels().findChannel(channel))
+      throw ImageIoError(path + ": no channel '" + channel + "'");
+    std::vector<float> values(size_t(w) * h);
+    Imf::FrameBuffer fb;
+    fb.insert(channel, Imf::Slice(Imf::FLOAT, (char*)(values.data() - dw.min.x - size_t(dw.min.y) * w), sizeof(float),
+                                  sizeof(float) * w));
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    *width = w;
+    *height = h;
+    return values;
+  } catch (const ImageIoError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ImageIoError(path + ": " + e.what());
+  }
+}
+
+}  // namespace palsim::render

@@ -1,0 +1,484 @@
+#include "render/renderer.h"
+
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+
+#include "render/noise.h"
+
+namespace palsim::render {
+
+namespace {
+
+constexpr int kPacket = 16;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+void embreeError(void* /*user*/, RTCError code, const char* message) {
+  std::fprintf(stderr, "palsim: embree error %d: %s\n", int(code), message ? message : "");
+}
+
+// One owner per Embree handle.
+struct DeviceHandle {
+  RTCDevice device = nullptr;
+  DeviceHandle() {
+    device = rtcNewDevice(nullptr);
+    if (!device)
+      throw std::runtime_error("embree: cannot create a device (error " +
+                               std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+    rtcSetDeviceErrorFunction(device, embreeError, nullptr);
+  }
+  ~DeviceHandle() { rtcReleaseDevice(device); }
+  DeviceHandle(const DeviceHandle&) = delete;
+  DeviceHandle& operator=(const DeviceHandle&) = delete;
+};
+
+struct SceneHandle {
+  RTCScene scene = nullptr;
+  explicit SceneHandle(RTCDevice device) : scene(rtcNewScene(device)) {}
+  ~SceneHandle() {
+    if (scene) rtcReleaseScene(scene);
+  }
+  SceneHandle(const SceneHandle&) = delete;
+  SceneHandle& operator=(const SceneHandle&) = delete;
+};
+
+// What shading needs of one mesh, precomputed once.
+struct MeshData {
+  const scenes::Mesh* mesh = nullptr;
+  const scenes::Material* material = nullptr;
+  int mesh_index = 0;
+  std::vector<Eigen::Vector3f> normal;  // per triangle, unit, world frame
+  std::vector<float> base_uv_per_m;     // per triangle: sqrt(uv area / world area) of the base-colour UVs
+  std::vector<float> emissive_uv_per_m;
+};
+
+float uvDensity(const std::vector<Eigen::Vector2f>& uv, const Eigen::Matrix3f& T, std::uint32_t a,
+                std::uint32_t b, std::uint32_t c, float world_area) {
+  const Eigen::Matrix2f L = T.topLeftCorner<2, 2>();
+  const Eigen::Vector2f e1 = L * (uv[b] - uv[a]), e2 = L * (uv[c] - uv[a]);
+  const float uv_area = 0.5f * std::abs(e1.x() * e2.y() - e1.y() * e2.x());
+  return world_area > 0 ? std::sqrt(uv_area / world_area) : 0.f;
+}
+
+const scenes::Material& defaultMaterial() {
+  static const scenes::Material m;
+  return m;
+}
+
+}  // namespace
+
+void ShadingOptions::validate() const {
+  if (!ambient.allFinite() || (ambient.array() < 0).any())
+    throw std::invalid_argument("shading.ambient: expected >= 0");
+  for (const auto& l : point_lights)
+    if (!l.position_world.allFinite() || !l.intensity.allFinite() || (l.intensity.array() < 0).any())
+      throw std::invalid_argument("shading.point_lights: expected finite position and intensity >= 0");
+  for (const auto& l : directional_lights)
+    if (!(l.direction_world.norm() > 0) || !l.irradiance.allFinite() || (l.irradiance.array() < 0).any())
+      throw std::invalid_argument(
+          "shading.directional_lights: expected a non-zero direction and irradiance >= 0");
+}
+
+void SensorOptions::validate() const {
+  if (!(exposure >= 0) || !std::isfinite(exposure))
+    throw std::invalid_argument("sensor.exposure: expected >= 0");
+  if (!(gain > 0) || !std::isfinite(gain)) throw std::invalid_argument("sensor.gain: expected > 0");
+  if (!(electrons_per_dn >= 0))
+    throw std::invalid_argument("sensor.electrons_per_dn: expected >= 0 (0 = no shot noise)");
+  if (!(read_noise_dn >= 0)) throw std::invalid_argument("sensor.read_noise_dn: expected >= 0");
+  if (!(gamma > 0) || !std::isfinite(gamma)) throw std::invalid_argument("sensor.gamma: expected > 0");
+}
+
+void MotionOptions::validate() const {
+  if (exposure_ns < 0) throw std::invalid_argument("motion.exposure_ns: expected >= 0");
+  if (blur_samples < 1 || blur_samples > 256)
+    throw std::invalid_argument("motion.blur_samples: expected 1..256");
+}
+
+void RenderOptions::validate() const {
+  shading.validate();
+  sensor.validate();
+  motion.validate();
+}
+
+struct Renderer::Impl {
+  const scenes::Scene& scene;
+  DeviceHandle device;
+  SceneHandle bvh{device.device};
+  std::vector<MeshData> meshes;  // by Embree geometry id
+  RenderStats stats;
+  // Per-frame scratch, sized once.
+  std::vector<Eigen::Matrix3f> R_world_cam;
+  std::vector<Eigen::Vector3f> p_world_cam;
+  std::vector<Eigen::Matrix3f> R_geom;
+  std::vector<Eigen::Vector3f> p_geom;
+
+  explicit Impl(const scenes::Scene& s) : scene(s) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!std::getenv("PALSIM_NO_ROBUST")) rtcSetSceneFlags(bvh.scene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(bvh.scene, RTC_BUILD_QUALITY_HIGH);
+    for (size_t mi = 0; mi < scene.meshes.size(); ++mi) {
+      const scenes::Mesh& mesh = scene.meshes[mi];
+      const size_t ntri = mesh.triangleCount();
+      if (ntri == 0) continue;
+      RTCGeometry geom = rtcNewGeometry(device.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+      auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+          geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size()));
+      for (size_t i = 0; i < mesh.positions.size(); ++i)
+        for (int k = 0; k < 3; ++k) vb[3 * i + k] = mesh.positions[i](k);
+      auto* ib = static_cast<std::uint32_t*>(rtcSetNewGeometryBuffer(
+          geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(std::uint32_t), ntri));
+      std::copy(mesh.indices.begin(), mesh.indices.begin() + 3 * ntri, ib);
+      rtcCommitGeometry(geom);
+      const unsigned id = rtcAttachGeometry(bvh.scene, geom);
+      rtcReleaseGeometry(geom);
+      if (meshes.size() <= id) meshes.resize(id + 1);
+      MeshData& md = meshes[id];
+      md.mesh = &mesh;
+      md.mesh_index = int(mi);
+      md.material = mesh.material >= 0 && size_t(mesh.material) < scene.materials.size()
+                        ? &scene.materials[mesh.material]
+                        : &defaultMaterial();
+      md.normal.resize(ntri);
+      const auto& bt = md.material->base_color;
+      const auto& et = md.material->emissive;
+      const auto* buv = bt.texcoord == 1 ? &mesh.uv1 : &mesh.uv0;
+      const auto* euv = et.texcoord == 1 ? &mesh.uv1 : &mesh.uv0;
+      const bool base_tex = bt.texture >= 0 && buv->size() == mesh.positions.size();
+      const bool emis_tex = et.texture >= 0 && euv->size() == mesh.positions.size();
+      if (base_tex) md.base_uv_per_m.resize(ntri);
+      if (emis_tex) md.emissive_uv_per_m.resize(ntri);
+      for (size_t t = 0; t < ntri; ++t) {
+        const std::uint32_t a = mesh.indices[3 * t], b = mesh.indices[3 * t + 1], c = mesh.indices[3 * t + 2];
+        const Eigen::Vector3f n =
+            (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
+        const float area = 0.5f * n.norm();
+        md.normal[t] = area > 0 ? Eigen::Vector3f(n / (2 * area)) : Eigen::Vector3f::UnitZ();
+        if (base_tex) md.base_uv_per_m[t] = uvDensity(*buv, bt.uv_transform, a, b, c, area);
+        if (emis_tex) md.emissive_uv_per_m[t] = uvDensity(*euv, et.uv_transform, a, b, c, area);
+      }
+      stats.triangles += ntri;
+    }
+    rtcCommitScene(bvh.scene);
+    if (rtcGetDeviceError(device.device) != RTC_ERROR_NONE)
+      throw std::runtime_error("embree: scene build failed");
+    stats.bvh_build_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+  // Texture colour at a hit (linear RGBA), with the level of detail from the sample's footprint.
+  Eigen::Vector4f textureAt(const scenes::TextureRef& ref, const std::vector<Eigen::Vector2f>& uv,
+                            std::uint32_t a, std::uint32_t b, std::uint32_t c, float bu, float bv,
+                            float uv_per_m, float footprint_m, float inv_cos) const {
+    const scenes::Texture& tex = scene.textures[ref.texture];
+    const Eigen::Vector2f st = (1 - bu - bv) * uv[a] + bu * uv[b] + bv * uv[c];
+    const Eigen::Vector2f tuv =
+        ref.uv_transform.topLeftCorner<2, 2>() * st + ref.uv_transform.topRightCorner<2, 1>();
+    // Isotropic footprint in texels: the cone's width on the surface (stretched by 1 / cos along one
+    // axis; the area-preserving isotropic width is sqrt(1 / cos) times the cone's).
+    const float texels =
+        footprint_m * uv_per_m * std::sqrt(float(tex.width()) * float(tex.height())) * std::sqrt(inv_cos);
+    const float lod = texels > 0 ? std::log2(texels) : -16.f;
+    return tex.sample(tuv, lod);
+  }
+
+  // Radiance (linear RGB) of a hit; `dir` is the world ray direction (unit).
+  Eigen::Vector3f shade(RTCScene rtc, unsigned geom_id, unsigned prim_id, float bu, float bv, float t,
+                        const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float footprint_rad,
+                        const ShadingOptions& sh) const {
+    const MeshData& md = meshes[geom_id];
+    const scenes::Mesh& mesh = *md.mesh;
+    const scenes::Material& mat = *md.material;
+    const std::uint32_t a = mesh.indices[3 * prim_id], b = mesh.indices[3 * prim_id + 1],
+                        c = mesh.indices[3 * prim_id + 2];
+    Eigen::Vector3f n = md.normal[prim_id];
+    float cos_i = n.dot(dir);
+    if (cos_i > 0) n = -n;  // double-sided: face the viewer
+    cos_i = std::max(std::abs(cos_i), 0.05f);
+    const float inv_cos = 1.f / cos_i;
+    const float footprint_m = t * footprint_rad;
+    Eigen::Vector4f albedo = mat.base_color_factor;
+    if (!md.base_uv_per_m.empty()) {
+      albedo =
+          albedo.cwiseProduct(textureAt(mat.base_color, mat.base_color.texcoord == 1 ? mesh.uv1 : mesh.uv0, a,
+                                        b, c, bu, bv, md.base_uv_per_m[prim_id], footprint_m, inv_cos));
+    }
+    const Eigen::Vector3f p = org + t * dir;
+    Eigen::Vector3f irradiance = sh.ambient;
+    const Eigen::Vector3f p_off = p + n * (1e-4f + 1e-5f * t);
+    for (const PointLight& l : sh.point_lights) {
+      Eigen::Vector3f to = l.position_world - p;
+      const float d2 = to.squaredNorm();
+      const float d = std::sqrt(d2);
+      to /= d;
+      const float ndl = n.dot(to);
+      if (ndl <= 0) continue;
+      if (sh.shadows && occluded(rtc, p_off, to, d * (1 - 1e-4f))) continue;
+      irradiance += l.intensity * (ndl / d2);
+    }
+    for (const DirectionalLight& l : sh.directional_lights) {
+      const Eigen::Vector3f to = -l.direction_world.normalized();
+      const float ndl = n.dot(to);
+      if (ndl <= 0) continue;
+      if (sh.shadows && occluded(rtc, p_off, to, kInf)) continue;
+      irradiance += l.irradiance * ndl;
+    }
+    Eigen::Vector3f emission = mat.emissive_factor;
+    if (!md.emissive_uv_per_m.empty()) {
+      emission =
+          emission.cwiseProduct(textureAt(mat.emissive, mat.emissive.texcoord == 1 ? mesh.uv1 : mesh.uv0, a,
+                                          b, c, bu, bv, md.emissive_uv_per_m[prim_id], footprint_m, inv_cos)
+                                    .head<3>());
+    }
+    const Eigen::Vector3f L = albedo.head<3>().cwiseProduct(irradiance) + emission;
+    return L;
+  }
+
+  static bool occluded(RTCScene rtc, const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tfar) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRay ray;
+    ray.org_x = o.x();
+    ray.org_y = o.y();
+    ray.org_z = o.z();
+    ray.dir_x = d.x();
+    ray.dir_y = d.y();
+    ray.dir_z = d.z();
+    ray.tnear = 0;
+    ray.tfar = tfar;
+    ray.mask = 0xffffffffu;
+    ray.flags = 0;
+    ray.time = 0;
+    ray.id = 0;
+    rtcOccluded1(rtc, &ctx, &ray);
+    return ray.tfar < 0;
+  }
+
+  void evalPoses(const RayView& rays, const PoseFunction& pose, std::int64_t t_ns,
+                 const MotionOptions& motion) {
+    const int blur = motion.exposure_ns > 0 ? motion.blur_samples : 1;
+    R_world_cam.resize(rays.slot_count * blur);
+    p_world_cam.resize(rays.slot_count * blur);
+    R_geom.resize(rays.slot_count);
+    p_geom.resize(rays.slot_count);
+    for (size_t s = 0; s < rays.slot_count; ++s) {
+      const std::int64_t ts = t_ns + rays.slot_time_ns[s];
+      const Eigen::Isometry3d T = pose(ts);
+      R_geom[s] = T.rotation().cast<float>();
+      p_geom[s] = T.translation().cast<float>();
+      for (int j = 0; j < blur; ++j) {
+        // Sub-frame times spread evenly over [ts - E/2, ts + E/2].
+        const std::int64_t off =
+            blur > 1 ? std::llround(double(motion.exposure_ns) * ((j + 0.5) / blur - 0.5)) : std::int64_t(0);
+        const Eigen::Isometry3d Tj = off == 0 ? T : pose(ts + off);
+        R_world_cam[s * blur + j] = Tj.rotation().cast<float>();
+        p_world_cam[s * blur + j] = Tj.translation().cast<float>();
+      }
+    }
+  }
+};
+
+Renderer::Renderer(const scenes::Scene& scene) : impl_(std::make_unique<Impl>(scene)) {}
+Renderer::~Renderer() = default;
+const RenderStats& Renderer::stats() const { return impl_->stats; }
+
+namespace {
+
+struct alignas(64) Packet {
+  RTCRayHit16 rh;
+  int valid[kPacket];
+  std::uint32_t pixel[kPacket];  // pixel slot inside the chunk
+};
+
+void setRay(Packet& pk, int lane, const Eigen::Vector3f& o, const Eigen::Vector3f& d) {
+  pk.rh.ray.org_x[lane] = o.x();
+  pk.rh.ray.org_y[lane] = o.y();
+  pk.rh.ray.org_z[lane] = o.z();
+  pk.rh.ray.dir_x[lane] = d.x();
+  pk.rh.ray.dir_y[lane] = d.y();
+  pk.rh.ray.dir_z[lane] = d.z();
+  pk.rh.ray.tnear[lane] = 0;
+  pk.rh.ray.tfar[lane] = kInf;
+  pk.rh.ray.mask[lane] = 0xffffffffu;
+  pk.rh.ray.flags[lane] = 0;
+  pk.rh.ray.time[lane] = 0;
+  pk.rh.ray.id[lane] = lane;
+  pk.rh.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+  pk.rh.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+  pk.valid[lane] = -1;
+}
+
+void clearLanes(Packet& pk, int from) {
+  for (int l = from; l < kPacket; ++l) {
+    pk.valid[l] = 0;
+    pk.rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+  }
+}
+
+}  // namespace
+
+void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std::int64_t t_ns,
+                      const RenderOptions& options, RenderOutput* out) {
+  options.validate();
+  Impl& im = *impl_;
+  const size_t npx_total = size_t(rays.width) * rays.height;
+  const int channels = options.sensor.rgb ? 3 : 1;
+  out->width = rays.width;
+  out->height = rays.height;
+  out->channels = channels;
+  out->image.assign(npx_total * channels, 0);
+  out->valid.assign(npx_total, 0);
+  out->range_m.assign(npx_total, 0.f);
+  if (options.want_normals) out->normal_world.assign(npx_total, Eigen::Vector3f::Zero());
+  if (options.want_ids) {
+    out->mesh_id.assign(npx_total, RenderOutput::kNoHit);
+    out->triangle_id.assign(npx_total, RenderOutput::kNoHit);
+  }
+  im.evalPoses(rays, T_world_cam, t_ns, options.motion);
+  const int blur = options.motion.exposure_ns > 0 ? options.motion.blur_samples : 1;
+  const int per_pixel = rays.spp * blur;
+  const RTCScene rtc = im.bvh.scene;
+  const ShadingOptions& sh = options.shading;
+  const SensorOptions& sensor = options.sensor;
+  const bool reuse_samples_for_geometry = per_pixel == 1;
+
+  constexpr size_t kChunkPixels = 64;
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, rays.pixel_count, kChunkPixels),
+      [&](const tbb::blocked_range<size_t>& r) {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        std::array<Eigen::Vector3f, kChunkPixels> acc;
+        Packet pk;
+        // The partitioner may hand out ranges longer than the grain: work in chunks of kChunkPixels.
+        for (size_t p0 = r.begin(); p0 < r.end(); p0 += kChunkPixels) {
+          const size_t np = std::min(kChunkPixels, r.end() - p0);
+          for (size_t i = 0; i < np; ++i) acc[i].setZero();
+          auto writeGeometry = [&](size_t pix, const Packet& g, int lane, const Eigen::Vector3f& dir) {
+            const std::uint32_t idx = rays.pixel_index[pix];
+            if (g.rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) return;
+            out->range_m[idx] = g.rh.ray.tfar[lane];
+            const MeshData& md = im.meshes[g.rh.hit.geomID[lane]];
+            if (options.want_normals) {
+              Eigen::Vector3f n = md.normal[g.rh.hit.primID[lane]];
+              out->normal_world[idx] = n.dot(dir) > 0 ? Eigen::Vector3f(-n) : n;
+            }
+            if (options.want_ids) {
+              out->mesh_id[idx] = std::uint32_t(md.mesh_index);
+              out->triangle_id[idx] = g.rh.hit.primID[lane];
+            }
+          };
+          // Radiance samples: (pixel, sample, blur) flattened.
+          const size_t nsamples = np * per_pixel;
+          for (size_t k0 = 0; k0 < nsamples; k0 += kPacket) {
+            const int lanes = int(std::min<size_t>(kPacket, nsamples - k0));
+            Eigen::Vector3f dirs[kPacket], orgs[kPacket];
+            for (int l = 0; l < lanes; ++l) {
+              const size_t k = k0 + l;
+              const size_t pl = k / per_pixel;
+              const size_t pix = p0 + pl;
+              const int rem = int(k % per_pixel);
+              const int si = rem / blur, bj = rem % blur;
+              const size_t sample = pix * rays.spp + si;
+              const size_t pose = size_t(rays.time_slot[pix]) * blur + bj;
+              dirs[l] = im.R_world_cam[pose] * rays.direction[sample];
+              orgs[l] = im.R_world_cam[pose] * rays.origin[sample] + im.p_world_cam[pose];
+              setRay(pk, l, orgs[l], dirs[l]);
+              pk.pixel[l] = std::uint32_t(pl);
+            }
+            clearLanes(pk, lanes);
+            rtcIntersect16(pk.valid, rtc, &ctx, &pk.rh);
+            for (int l = 0; l < lanes; ++l) {
+              const size_t k = k0 + l;
+              const size_t pix = p0 + pk.pixel[l];
+              if (pk.rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID) {
+                const size_t sample = pix * rays.spp + (int(k % per_pixel) / blur);
+                acc[pk.pixel[l]] +=
+                    im.shade(rtc, pk.rh.hit.geomID[l], pk.rh.hit.primID[l], pk.rh.hit.u[l], pk.rh.hit.v[l],
+                             pk.rh.ray.tfar[l], orgs[l], dirs[l], rays.footprint_rad[sample], sh);
+              }
+              if (reuse_samples_for_geometry) writeGeometry(pix, pk, l, dirs[l]);
+            }
+          }
+          // Geometry along the pixel-centre rays at each row's time.
+          if (!reuse_samples_for_geometry) {
+            for (size_t q0 = 0; q0 < np; q0 += kPacket) {
+              const int lanes = int(std::min<size_t>(kPacket, np - q0));
+              Eigen::Vector3f dirs[kPacket];
+              for (int l = 0; l < lanes; ++l) {
+                const size_t pix = p0 + q0 + l;
+                const size_t slot = rays.time_slot[pix];
+                dirs[l] = im.R_geom[slot] * rays.center_direction[pix];
+                const Eigen::Vector3f o = im.R_geom[slot] * rays.origin[pix * rays.spp] + im.p_geom[slot];
+                setRay(pk, l, o, dirs[l]);
+              }
+              clearLanes(pk, lanes);
+              rtcIntersect16(pk.valid, rtc, &ctx, &pk.rh);
+              for (int l = 0; l < lanes; ++l) writeGeometry(p0 + q0 + l, pk, l, dirs[l]);
+            }
+          }
+          // Sensor.
+          const float scale = float(255.0 * sensor.exposure / per_pixel);
+          for (size_t i = 0; i < np; ++i) {
+            const size_t pix = p0 + i;
+            const std::uint32_t idx = rays.pixel_index[pix];
+            out->valid[idx] = 1;
+            Eigen::Vector3f L = acc[i] * (scale * rays.vignetting[pix]);
+            float ch[3];
+            int nch = channels;
+            if (channels == 1) {
+              ch[0] = 0.2126f * L.x() + 0.7152f * L.y() + 0.0722f * L.z();
+            } else {
+              ch[0] = L.x();
+              ch[1] = L.y();
+              ch[2] = L.z();
+            }
+            NoiseStream noise(sensor.seed, t_ns, idx);
+            for (int c = 0; c < nch; ++c) {
+              double s = ch[c];
+              if (sensor.electrons_per_dn > 0)
+                s += std::sqrt(std::max(0.0, s) / sensor.electrons_per_dn) * noise.gaussian();
+              double d = sensor.gain * s;
+              if (sensor.read_noise_dn > 0) d += sensor.read_noise_dn * noise.gaussian();
+              d = std::clamp(d, 0.0, 255.0);
+              if (sensor.gamma != 1.0) d = 255.0 * std::pow(d / 255.0, 1.0 / sensor.gamma);
+              out->image[size_t(idx) * channels + c] = std::uint8_t(std::lround(d));
+            }
+          }
+        }
+      });
+}
+
+std::size_t Renderer::traceOnly(const RayView& rays, const Eigen::Isometry3d& T_world_cam) {
+  const Eigen::Matrix3f R = T_world_cam.rotation().cast<float>();
+  const Eigen::Vector3f p = T_world_cam.translation().cast<float>();
+  const RTCScene rtc = impl_->bvh.scene;
+  const size_t n = rays.sampleCount();
+  std::atomic<std::size_t> hits{0};
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const tbb::blocked_range<size_t>& r) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    Packet pk;
+    std::size_t local = 0;
+    for (size_t k0 = r.begin(); k0 < r.end(); k0 += kPacket) {
+      const int lanes = int(std::min<size_t>(kPacket, r.end() - k0));
+      for (int l = 0; l < lanes; ++l) setRay(pk, l, R * rays.origin[k0 + l] + p, R * rays.direction[k0 + l]);
+      clearLanes(pk, lanes);
+      rtcIntersect16(pk.valid, rtc, &ctx, &pk.rh);
+      for (int l = 0; l < lanes; ++l) local += pk.rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID;
+    }
+    hits += local;
+  });
+  return hits;
+}
+
+}  // namespace palsim::render

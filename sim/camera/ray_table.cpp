@@ -1,0 +1,108 @@
+#include "sim/camera/ray_table.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace palsim::camera {
+
+namespace {
+
+// splitmix64: a tiny, well-mixed hash; the same on every toolchain.
+std::uint64_t mix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+double unit(std::uint64_t h) { return double(h >> 11) * (1.0 / 9007199254740992.0); }  // [0, 1)
+
+}  // namespace
+
+void RayTableOptions::validate() const {
+  if (spp < 1 || spp > 1024) throw std::invalid_argument("spp: expected 1..1024, got " + std::to_string(spp));
+  if (line_delay_ns < 0) throw std::invalid_argument("line_delay_ns: expected >= 0");
+  if (!std::isfinite(vignetting_k1) || !std::isfinite(vignetting_k2))
+    throw std::invalid_argument("vignetting_k1/k2: expected finite numbers");
+}
+
+std::vector<Eigen::Vector2d> subpixelOffsets(int spp, std::uint64_t seed, int u, int v) {
+  std::vector<Eigen::Vector2d> out;
+  out.reserve(spp);
+  if (spp == 1) {
+    out.emplace_back(0, 0);
+    return out;
+  }
+  const std::uint64_t key = mix(seed ^ mix((std::uint64_t(std::uint32_t(v)) << 32) | std::uint32_t(u)));
+  const int n = int(std::lround(std::sqrt(double(spp))));
+  if (n * n == spp) {  // jittered n x n grid: one sample per stratum
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const std::uint64_t h = mix(key + std::uint64_t(j * n + i) * 2 + 1);
+        out.emplace_back((i + unit(h)) / n - 0.5, (j + unit(mix(h))) / n - 0.5);
+      }
+  } else {  // R2 low-discrepancy sequence with a per-pixel rotation (Roberts 2018)
+    const double g = 1.32471795724474602596, a1 = 1.0 / g, a2 = 1.0 / (g * g);
+    const double r1 = unit(key), r2 = unit(mix(key));
+    for (int k = 0; k < spp; ++k) {
+      out.emplace_back(std::fmod(r1 + a1 * k, 1.0) - 0.5, std::fmod(r2 + a2 * k, 1.0) - 0.5);
+    }
+  }
+  return out;
+}
+
+RayTable buildRayTable(const Camera& camera, const RayTableOptions& options) {
+  options.validate();
+  RayTable t;
+  t.width = camera.width();
+  t.height = camera.height();
+  t.spp = options.spp;
+  const bool rolling = options.line_delay_ns > 0;
+  if (rolling) {
+    t.slot_time_ns.resize(t.height);
+    for (int v = 0; v < t.height; ++v) t.slot_time_ns[v] = std::int64_t(v) * options.line_delay_ns;
+  } else {
+    t.slot_time_ns = {0};
+  }
+  const float inv_sqrt_spp = float(1.0 / std::sqrt(double(options.spp)));
+  std::visit(
+      [&](const auto& cam) {  // one dispatch for the whole table
+        Eigen::Vector3d f, fu0, fu1, fv0, fv1;
+        for (int tv = 0; tv < t.height; tv += 8)
+          for (int tu = 0; tu < t.width; tu += 8)
+            for (int v = tv; v < std::min(tv + 8, t.height); ++v)
+              for (int u = tu; u < std::min(tu + 8, t.width); ++u) {
+                if (!cam.unproject(Eigen::Vector2d(u, v), &f)) continue;
+                // Angular size of the pixel: sqrt of its solid angle |df/du x df/dv| (central
+                // differences over one pixel; unproject writes bearings outside the band too).
+                cam.unproject(Eigen::Vector2d(u - 0.5, v), &fu0);
+                cam.unproject(Eigen::Vector2d(u + 0.5, v), &fu1);
+                cam.unproject(Eigen::Vector2d(u, v - 0.5), &fv0);
+                cam.unproject(Eigen::Vector2d(u, v + 0.5), &fv1);
+                double pixel_rad = std::sqrt((fu1 - fu0).cross(fv1 - fv0).norm());
+                if (!std::isfinite(pixel_rad)) pixel_rad = 0;
+                const double theta = thetaOfRay(f);
+                const double th2 = theta * theta;
+                const double vig =
+                    std::clamp(1.0 + options.vignetting_k1 * th2 + options.vignetting_k2 * th2 * th2, 0.0, 1.0);
+                t.pixel_index.push_back(std::uint32_t(v) * std::uint32_t(t.width) + std::uint32_t(u));
+                t.vignetting.push_back(float(vig));
+                t.center_direction.push_back(f.cast<float>());
+                t.time_slot.push_back(rolling ? std::uint32_t(v) : 0u);
+                for (const Eigen::Vector2d& o : subpixelOffsets(options.spp, options.seed, u, v)) {
+                  Eigen::Vector3d s;
+                  // A sub-sample outside the model domain (only at the domain's rim) takes the centre ray.
+                  cam.unproject(Eigen::Vector2d(u + o.x(), v + o.y()), &s);
+                  if (!s.allFinite()) s = f;
+                  t.origin.emplace_back(0.f, 0.f, 0.f);
+                  t.direction.push_back(s.cast<float>().normalized());
+                  t.footprint_rad.push_back(float(pixel_rad) * inv_sqrt_spp);
+                }
+              }
+      },
+      camera.model());
+  return t;
+}
+
+}  // namespace palsim::camera
