@@ -59,6 +59,7 @@ struct MeshData {
   std::vector<Eigen::Vector3f> normal;  // per triangle, unit, world frame
   std::vector<float> base_uv_per_m;     // per triangle: sqrt(uv area / world area) of the base-colour UVs
   std::vector<float> emissive_uv_per_m;
+  bool grey_factors = false;  // base colour and emissive factors have r = g = b (gray fast path)
 };
 
 float uvDensity(const std::vector<Eigen::Vector2f>& uv, const Eigen::Matrix3f& T, std::uint32_t a,
@@ -149,6 +150,8 @@ struct Renderer::Impl {
                         ? &scene.materials[mesh.material]
                         : &defaultMaterial();
       md.normal.resize(ntri);
+      const auto isGrey = [](const auto& c) { return c(0) == c(1) && c(1) == c(2); };
+      md.grey_factors = isGrey(md.material->base_color_factor) && isGrey(md.material->emissive_factor);
       const auto& bt = md.material->base_color;
       const auto& et = md.material->emissive;
       const auto* buv = bt.texcoord == 1 ? &mesh.uv1 : &mesh.uv0;
@@ -175,10 +178,14 @@ struct Renderer::Impl {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
 
-  // Texture colour at a hit (linear RGBA), with the level of detail from the sample's footprint.
-  Eigen::Vector4f textureAt(const scenes::TextureRef& ref, const std::vector<Eigen::Vector2f>& uv,
-                            std::uint32_t a, std::uint32_t b, std::uint32_t c, float bu, float bv,
-                            float uv_per_m, float footprint_m, float inv_cos) const {
+  // Texture coordinate and level of detail of a hit, from the sample's footprint.
+  struct TexLookup {
+    Eigen::Vector2f uv;
+    float lod;
+  };
+  TexLookup textureLookup(const scenes::TextureRef& ref, const std::vector<Eigen::Vector2f>& uv,
+                          std::uint32_t a, std::uint32_t b, std::uint32_t c, float bu, float bv,
+                          float uv_per_m, float footprint_m, float inv_cos) const {
     const scenes::Texture& tex = scene.textures[ref.texture];
     const Eigen::Vector2f st = (1 - bu - bv) * uv[a] + bu * uv[b] + bv * uv[c];
     const Eigen::Vector2f tuv =
@@ -186,15 +193,14 @@ struct Renderer::Impl {
     // Isotropic footprint in texels: the cone's width on the surface (stretched by 1 / cos along one
     // axis; the area-preserving isotropic width is sqrt(1 / cos) times the cone's).
     const float texels =
-        footprint_m * uv_per_m * std::sqrt(float(tex.width()) * float(tex.height())) * std::sqrt(inv_cos);
-    const float lod = texels > 0 ? std::log2(texels) : -16.f;
-    return tex.sample(tuv, lod);
+        footprint_m * uv_per_m * std::sqrt(float(tex.width()) * float(tex.height()) * inv_cos);
+    return {tuv, texels > 0 ? std::log2(texels) : -16.f};
   }
 
   // Radiance (linear RGB) of a hit; `dir` is the world ray direction (unit).
   Eigen::Vector3f shade(RTCScene rtc, unsigned geom_id, unsigned prim_id, float bu, float bv, float t,
                         const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float footprint_rad,
-                        const ShadingOptions& sh) const {
+                        const ShadingOptions& sh, bool gray) const {
     const MeshData& md = meshes[geom_id];
     const scenes::Mesh& mesh = *md.mesh;
     const scenes::Material& mat = *md.material;
@@ -206,12 +212,6 @@ struct Renderer::Impl {
     cos_i = std::max(std::abs(cos_i), 0.05f);
     const float inv_cos = 1.f / cos_i;
     const float footprint_m = t * footprint_rad;
-    Eigen::Vector4f albedo = mat.base_color_factor;
-    if (!md.base_uv_per_m.empty()) {
-      albedo =
-          albedo.cwiseProduct(textureAt(mat.base_color, mat.base_color.texcoord == 1 ? mesh.uv1 : mesh.uv0, a,
-                                        b, c, bu, bv, md.base_uv_per_m[prim_id], footprint_m, inv_cos));
-    }
     const Eigen::Vector3f p = org + t * dir;
     Eigen::Vector3f irradiance = sh.ambient;
     const Eigen::Vector3f p_off = p + n * (1e-4f + 1e-5f * t);
@@ -232,12 +232,36 @@ struct Renderer::Impl {
       if (sh.shadows && occluded(rtc, p_off, to, kInf)) continue;
       irradiance += l.irradiance * ndl;
     }
+    const auto& buv = mat.base_color.texcoord == 1 ? mesh.uv1 : mesh.uv0;
+    const auto& euv = mat.emissive.texcoord == 1 ? mesh.uv1 : mesh.uv0;
+    if (gray && md.grey_factors) {
+      // Gray fast path (lights and factors gray): Y(albedo * E) = E Y(albedo), and the luminance
+      // pyramid gives Y(texture) without decoding RGB.
+      float albedo = mat.base_color_factor.x();
+      if (!md.base_uv_per_m.empty()) {
+        const TexLookup q = textureLookup(mat.base_color, buv, a, b, c, bu, bv, md.base_uv_per_m[prim_id],
+                                          footprint_m, inv_cos);
+        albedo *= scene.textures[mat.base_color.texture].sampleLuminance(q.uv, q.lod);
+      }
+      float emission = mat.emissive_factor.x();
+      if (!md.emissive_uv_per_m.empty()) {
+        const TexLookup q = textureLookup(mat.emissive, euv, a, b, c, bu, bv, md.emissive_uv_per_m[prim_id],
+                                          footprint_m, inv_cos);
+        emission *= scene.textures[mat.emissive.texture].sampleLuminance(q.uv, q.lod);
+      }
+      return Eigen::Vector3f::Constant(albedo * irradiance.x() + emission);
+    }
+    Eigen::Vector4f albedo = mat.base_color_factor;
+    if (!md.base_uv_per_m.empty()) {
+      const TexLookup q = textureLookup(mat.base_color, buv, a, b, c, bu, bv, md.base_uv_per_m[prim_id],
+                                        footprint_m, inv_cos);
+      albedo = albedo.cwiseProduct(scene.textures[mat.base_color.texture].sample(q.uv, q.lod));
+    }
     Eigen::Vector3f emission = mat.emissive_factor;
     if (!md.emissive_uv_per_m.empty()) {
-      emission =
-          emission.cwiseProduct(textureAt(mat.emissive, mat.emissive.texcoord == 1 ? mesh.uv1 : mesh.uv0, a,
-                                          b, c, bu, bv, md.emissive_uv_per_m[prim_id], footprint_m, inv_cos)
-                                    .head<3>());
+      const TexLookup q = textureLookup(mat.emissive, euv, a, b, c, bu, bv, md.emissive_uv_per_m[prim_id],
+                                        footprint_m, inv_cos);
+      emission = emission.cwiseProduct(scene.textures[mat.emissive.texture].sample(q.uv, q.lod).head<3>());
     }
     const Eigen::Vector3f L = albedo.head<3>().cwiseProduct(irradiance) + emission;
     return L;
@@ -332,16 +356,25 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   Impl& im = *impl_;
   const size_t npx_total = size_t(rays.width) * rays.height;
   const int channels = options.sensor.rgb ? 3 : 1;
-  out->width = rays.width;
-  out->height = rays.height;
-  out->channels = channels;
-  out->image.assign(npx_total * channels, 0);
-  out->valid.assign(npx_total, 0);
-  out->range_m.assign(npx_total, 0.f);
-  if (options.want_normals) out->normal_world.assign(npx_total, Eigen::Vector3f::Zero());
-  if (options.want_ids) {
-    out->mesh_id.assign(npx_total, RenderOutput::kNoHit);
-    out->triangle_id.assign(npx_total, RenderOutput::kNoHit);
+  // Buffers are cleared only when the image layout changes: every listed pixel is rewritten each
+  // frame, the others stay zero (no per-frame clearing of 1.2 M pixels).
+  const bool same_layout = out->width == rays.width && out->height == rays.height &&
+                           out->channels == channels && out->layout_key == rays.pixel_index &&
+                           out->layout_count == rays.pixel_count &&
+                           out->normal_world.size() == (options.want_normals ? npx_total : 0) &&
+                           out->mesh_id.size() == (options.want_ids ? npx_total : 0);
+  if (!same_layout) {
+    out->width = rays.width;
+    out->height = rays.height;
+    out->channels = channels;
+    out->layout_key = rays.pixel_index;
+    out->layout_count = rays.pixel_count;
+    out->image.assign(npx_total * channels, 0);
+    out->valid.assign(npx_total, 0);
+    out->range_m.assign(npx_total, 0.f);
+    out->normal_world.assign(options.want_normals ? npx_total : 0, Eigen::Vector3f::Zero());
+    out->mesh_id.assign(options.want_ids ? npx_total : 0, RenderOutput::kNoHit);
+    out->triangle_id.assign(options.want_ids ? npx_total : 0, RenderOutput::kNoHit);
   }
   im.evalPoses(rays, T_world_cam, t_ns, options.motion);
   const int blur = options.motion.exposure_ns > 0 ? options.motion.blur_samples : 1;
@@ -350,6 +383,30 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   const ShadingOptions& sh = options.shading;
   const SensorOptions& sensor = options.sensor;
   const bool reuse_samples_for_geometry = per_pixel == 1;
+  const auto isGrey = [](const Eigen::Vector3f& c) { return c(0) == c(1) && c(1) == c(2); };
+  bool gray = !sensor.rgb && isGrey(sh.ambient);
+  for (const auto& l : sh.point_lights) gray = gray && isGrey(l.intensity);
+  for (const auto& l : sh.directional_lights) gray = gray && isGrey(l.irradiance);
+  const bool noise = sensor.electrons_per_dn > 0 || sensor.read_noise_dn > 0;
+  // 8-bit encoding with gamma: code = round(255 (d / 255)^(1 / gamma)), found exactly as the number
+  // of code thresholds th[k] = 255 ((k - 0.5) / 255)^gamma at or below d: a table gives the code at
+  // the start of d's 1/16-DN bin, then the few thresholds inside the bin are stepped over.
+  std::array<float, 256> th;
+  for (int k = 1; k <= 255; ++k) th[k - 1] = float(255.0 * std::pow((k - 0.5) / 255.0, sensor.gamma));
+  th[255] = std::numeric_limits<float>::infinity();
+  constexpr int kBinsPerDn = 16;
+  std::array<std::uint8_t, 255 * kBinsPerDn + 1> start_code;
+  for (size_t b = 0, code = 0; b < start_code.size(); ++b) {
+    while (code < 255 && float(b) / kBinsPerDn >= th[code]) ++code;
+    start_code[b] = std::uint8_t(code);
+  }
+  const bool linear = sensor.gamma == 1.0;
+  auto encode = [&](float d) -> std::uint8_t {  // d in [0, 255]
+    if (linear) return std::uint8_t(d + 0.5f);
+    int code = start_code[size_t(d * kBinsPerDn)];
+    while (d >= th[code]) ++code;
+    return std::uint8_t(code);
+  };
 
   constexpr size_t kChunkPixels = 64;
   tbb::parallel_for(
@@ -357,6 +414,7 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
       [&](const tbb::blocked_range<size_t>& r) {
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
+        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // camera rays in 8x8 tiles
         std::array<Eigen::Vector3f, kChunkPixels> acc;
         Packet pk;
         // The partitioner may hand out ranges longer than the grain: work in chunks of kChunkPixels.
@@ -365,7 +423,12 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
           for (size_t i = 0; i < np; ++i) acc[i].setZero();
           auto writeGeometry = [&](size_t pix, const Packet& g, int lane, const Eigen::Vector3f& dir) {
             const std::uint32_t idx = rays.pixel_index[pix];
-            if (g.rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) return;
+            if (g.rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) {
+              out->range_m[idx] = 0.f;
+              if (options.want_normals) out->normal_world[idx].setZero();
+              if (options.want_ids) out->mesh_id[idx] = out->triangle_id[idx] = RenderOutput::kNoHit;
+              return;
+            }
             out->range_m[idx] = g.rh.ray.tfar[lane];
             const MeshData& md = im.meshes[g.rh.hit.geomID[lane]];
             if (options.want_normals) {
@@ -404,7 +467,7 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
                 const size_t sample = pix * rays.spp + (int(k % per_pixel) / blur);
                 acc[pk.pixel[l]] +=
                     im.shade(rtc, pk.rh.hit.geomID[l], pk.rh.hit.primID[l], pk.rh.hit.u[l], pk.rh.hit.v[l],
-                             pk.rh.ray.tfar[l], orgs[l], dirs[l], rays.footprint_rad[sample], sh);
+                             pk.rh.ray.tfar[l], orgs[l], dirs[l], rays.footprint_rad[sample], sh, gray);
               }
               if (reuse_samples_for_geometry) writeGeometry(pix, pk, l, dirs[l]);
             }
@@ -442,16 +505,20 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
               ch[1] = L.y();
               ch[2] = L.z();
             }
-            NoiseStream noise(sensor.seed, t_ns, idx);
+            if (!noise) {  // the common case: scale, clamp, encode
+              for (int c = 0; c < nch; ++c)
+                out->image[size_t(idx) * channels + c] =
+                    encode(std::clamp(float(sensor.gain) * ch[c], 0.f, 255.f));
+              continue;
+            }
+            NoiseStream noise_stream(sensor.seed, t_ns, idx);
             for (int c = 0; c < nch; ++c) {
               double s = ch[c];
               if (sensor.electrons_per_dn > 0)
-                s += std::sqrt(std::max(0.0, s) / sensor.electrons_per_dn) * noise.gaussian();
+                s += std::sqrt(std::max(0.0, s) / sensor.electrons_per_dn) * noise_stream.gaussian();
               double d = sensor.gain * s;
-              if (sensor.read_noise_dn > 0) d += sensor.read_noise_dn * noise.gaussian();
-              d = std::clamp(d, 0.0, 255.0);
-              if (sensor.gamma != 1.0) d = 255.0 * std::pow(d / 255.0, 1.0 / sensor.gamma);
-              out->image[size_t(idx) * channels + c] = std::uint8_t(std::lround(d));
+              if (sensor.read_noise_dn > 0) d += sensor.read_noise_dn * noise_stream.gaussian();
+              out->image[size_t(idx) * channels + c] = encode(float(std::clamp(d, 0.0, 255.0)));
             }
           }
         }
@@ -467,6 +534,7 @@ std::size_t Renderer::traceOnly(const RayView& rays, const Eigen::Isometry3d& T_
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const tbb::blocked_range<size_t>& r) {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     Packet pk;
     std::size_t local = 0;
     for (size_t k0 = r.begin(); k0 < r.end(); k0 += kPacket) {

@@ -84,6 +84,9 @@ struct RenderOutput {
   std::vector<Eigen::Vector3f> normal_world;  ///< geometric normal facing the camera; 0 if none
   std::vector<std::uint32_t> mesh_id, triangle_id;  ///< kNoHit where none
   static constexpr std::uint32_t kNoHit = 0xffffffffu;
+  // The ray layout these buffers were last cleared for (see Renderer::render).
+  const void* layout_key = nullptr;
+  std::size_t layout_count = 0;
 };
 
 struct RenderStats {

@@ -38,7 +38,7 @@ struct RenderCliOptions {
   std::uint64_t seed = 0;
   std::int64_t t_ns = 0;
   bool rgb = false, shadows = false;
-  double exposure = 1.0, gain = 1.0, read_noise = 0.0, electrons_per_dn = 0.0, gamma = 1.0;
+  double exposure = 1.0, gain = 1.0, read_noise = 0.0, electrons_per_dn = 0.0, gamma = 2.2;
   double vignetting_k1 = 0.0;
   int frames = 20;          // bench
   int texture_size = 2048;  // built-in room
@@ -200,7 +200,7 @@ void addRenderOptions(CLI::App* c, RenderCliOptions* o) {
   c->add_option("--gain", o->gain, "Analog gain")->capture_default_str();
   c->add_option("--read-noise", o->read_noise, "Read noise sigma [DN]")->capture_default_str();
   c->add_option("--electrons-per-dn", o->electrons_per_dn, "Shot noise: electrons per DN (0 = off)")->capture_default_str();
-  c->add_option("--gamma", o->gamma, "Output gamma (1 = linear)")->capture_default_str();
+  c->add_option("--gamma", o->gamma, "Output gamma (1 = linear; 2.2 = the usual camera tone curve)")->capture_default_str();
   c->add_option("--vignetting", o->vignetting_k1, "Vignetting k1: V = 1 + k1 theta^2")->capture_default_str();
   c->add_option("--texture-size", o->texture_size, "Texture size of the built-in room")->capture_default_str();
 }

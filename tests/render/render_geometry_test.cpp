@@ -371,3 +371,94 @@ TEST(RenderGeometry, OutputIsDeterministic) {
 
 }  // namespace
 }  // namespace palsim
+
+namespace palsim {
+namespace {
+
+// The gray fast path (luminance pyramid, gray lights and factors) gives the luminance of the RGB
+// path: each RGB channel rounds to 0.5 DN and the gray image to 0.5 DN, so |gray - Y(rgb)| <= 1 DN.
+// The scene is a randomly coloured, mip-mapped texture on a floor and a wall, seen at all distances.
+TEST(RenderShading, GrayFastPathEqualsTheLuminanceOfRgb) {
+  scenes::Scene scene;
+  std::vector<std::uint8_t> rgba(256 * 256 * 4);
+  std::uint64_t x = 12345;
+  for (auto& b : rgba) {
+    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+    b = std::uint8_t(x >> 56);
+  }
+  for (size_t i = 3; i < rgba.size(); i += 4) rgba[i] = 255;
+  scene.textures.emplace_back("noise", 256, 256, rgba);
+  scenes::Material m;
+  m.base_color.texture = 0;
+  scene.materials.push_back(m);
+  using Plane = std::pair<Eigen::Vector3d, Eigen::Vector3d>;
+  for (const auto& [c, n] : {Plane{Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0, 0, 1)},
+                             Plane{Eigen::Vector3d(2, 0, 0), Eigen::Vector3d(-1, 0, 0)}}) {
+    scenes::Mesh q = quadMesh(c, n, 6.0, 0);
+    q.uv0 = {{0, 0}, {8, 0}, {8, 8}, {0, 8}};  // repeat wrap: 8 periods over 12 m
+    scene.meshes.push_back(q);
+  }
+  render::Renderer renderer(scene);
+  const camera::Camera cam = smallPal();
+  camera::RayTableOptions to;
+  to.spp = 4;
+  const camera::RayTable table = camera::buildRayTable(cam, to);
+  render::RenderOptions opt;  // default lights: gray
+  render::RenderOutput gray, rgb;
+  auto T = [](std::int64_t) { return Eigen::Isometry3d::Identity(); };
+  renderer.render(sequence::viewOf(table), T, 0, opt, &gray);
+  opt.sensor.rgb = true;
+  renderer.render(sequence::viewOf(table), T, 0, opt, &rgb);
+  ASSERT_EQ(rgb.channels, 3);
+  double max_diff = 0;
+  long textured = 0;
+  for (size_t i = 0; i < gray.image.size(); ++i) {
+    const double y = 0.2126 * rgb.image[3 * i] + 0.7152 * rgb.image[3 * i + 1] + 0.0722 * rgb.image[3 * i + 2];
+    max_diff = std::max(max_diff, std::abs(y - gray.image[i]));
+    textured += gray.range_m[i] > 0;
+  }
+  EXPECT_GT(textured, 20000);
+  EXPECT_LE(max_diff, 1.0);
+}
+
+}  // namespace
+}  // namespace palsim
+
+namespace palsim {
+namespace {
+
+// Gamma encoding is exact: a uniformly emissive sphere at exposure e gives d = 255 e at every pixel,
+// encoded as round(255 (d / 255)^(1 / gamma)) (the renderer finds the code by thresholds, not pow).
+TEST(RenderShading, GammaEncodingMatchesTheFormula) {
+  scenes::Scene scene;
+  scenes::Material glow;
+  glow.base_color_factor = Eigen::Vector4f(0, 0, 0, 1);
+  glow.emissive_factor = Eigen::Vector3f::Ones();
+  scene.materials.push_back(glow);
+  scenes::Mesh sphere = sphereMesh(3.0, Eigen::Vector3d::Zero(), 40, 20);
+  sphere.material = 0;
+  scene.meshes.push_back(sphere);
+  render::Renderer renderer(scene);
+  const camera::RayTable table = camera::buildRayTable(smallPal(), {});
+  render::RenderOptions opt;
+  opt.shading.ambient.setZero();
+  opt.shading.point_lights.clear();
+  opt.sensor.gamma = 2.2;
+  render::RenderOutput out;
+  for (int i = 0; i <= 400; ++i) {
+    opt.sensor.exposure = i / 400.0;
+    renderer.render(sequence::viewOf(table), [](std::int64_t) { return Eigen::Isometry3d::Identity(); }, 0, opt, &out);
+    const double d = 255.0 * opt.sensor.exposure;
+    const int expected = int(std::lround(255.0 * std::pow(d / 255.0, 1 / 2.2)));
+    const size_t px = table.pixel_index[table.pixelCount() / 2];
+    // Float radiance may differ from the double formula by ~1e-5 DN: allow the code on either side
+    // only when d sits within 1e-4 DN of a rounding threshold.
+    const double y = 255.0 * std::pow(d / 255.0, 1 / 2.2);
+    if (std::abs(y - std::floor(y) - 0.5) > 1e-4) {
+      ASSERT_EQ(int(out.image[px]), expected) << "exposure " << opt.sensor.exposure;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace palsim
