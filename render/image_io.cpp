@@ -99,6 +99,30 @@ void writeExrVector(const std::string& path, int width, int height, const std::v
   commit(tmp, path);
 }
 
+void writeExrIds(const std::string& path, int width, int height, const std::vector<std::uint32_t>& mesh_id,
+                 const std::vector<std::uint32_t>& triangle_id) {
+  if (mesh_id.size() != size_t(width) * height || triangle_id.size() != mesh_id.size())
+    throw ImageIoError(path + ": pixel count does not match the size");
+  const std::string tmp = path + ".tmp";
+  try {
+    Imf::Header header = makeHeader(width, height, "primitive_id");
+    header.channels().insert("mesh", Imf::Channel(Imf::UINT));
+    header.channels().insert("triangle", Imf::Channel(Imf::UINT));
+    Imf::OutputFile file(tmp.c_str(), header);
+    Imf::FrameBuffer fb;
+    const size_t xs = sizeof(std::uint32_t), ys = xs * width;
+    fb.insert("mesh", Imf::Slice(Imf::UINT, (char*)mesh_id.data(), xs, ys));
+    fb.insert("triangle", Imf::Slice(Imf::UINT, (char*)triangle_id.data(), xs, ys));
+    file.setFrameBuffer(fb);
+    file.writePixels(height);
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw ImageIoError(path + ": " + e.what());
+  }
+  commit(tmp, path);
+}
+
 std::vector<float> readExr(const std::string& path, int* width, int* height, const std::string& channel) {
   try {
     Imf::InputFile file(path.c_str());

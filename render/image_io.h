@@ -27,6 +27,10 @@ void writeExr(const std::string& path, int width, int height, const std::vector<
 void writeExrVector(const std::string& path, int width, int height, const std::vector<Eigen::Vector3f>& values,
                     const std::string& quantity = "");
 
+/// Two uint32 channels "mesh" and "triangle" (primitive ids; 0xffffffff where nothing was hit).
+void writeExrIds(const std::string& path, int width, int height, const std::vector<std::uint32_t>& mesh_id,
+                 const std::vector<std::uint32_t>& triangle_id);
+
 /// Reads one float32 channel written by writeExr.
 std::vector<float> readExr(const std::string& path, int* width, int* height, const std::string& channel = "Y");
 

@@ -440,53 +440,55 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
               out->triangle_id[idx] = g.rh.hit.primID[lane];
             }
           };
-          // Radiance samples: (pixel, sample, blur) flattened.
-          const size_t nsamples = np * per_pixel;
-          for (size_t k0 = 0; k0 < nsamples; k0 += kPacket) {
-            const int lanes = int(std::min<size_t>(kPacket, nsamples - k0));
-            Eigen::Vector3f dirs[kPacket], orgs[kPacket];
-            for (int l = 0; l < lanes; ++l) {
-              const size_t k = k0 + l;
-              const size_t pl = k / per_pixel;
-              const size_t pix = p0 + pl;
-              const int rem = int(k % per_pixel);
-              const int si = rem / blur, bj = rem % blur;
-              const size_t sample = pix * rays.spp + si;
-              const size_t pose = size_t(rays.time_slot[pix]) * blur + bj;
-              dirs[l] = im.R_world_cam[pose] * rays.direction[sample];
-              orgs[l] = im.R_world_cam[pose] * rays.origin[sample] + im.p_world_cam[pose];
-              setRay(pk, l, orgs[l], dirs[l]);
-              pk.pixel[l] = std::uint32_t(pl);
-            }
+          // Radiance samples, (pixel, sample, blur) in order, filled into packets of 16 lanes.
+          Eigen::Vector3f dirs[kPacket], orgs[kPacket];
+          std::uint32_t lane_sample[kPacket];
+          int lanes = 0;
+          auto flush = [&] {
             clearLanes(pk, lanes);
             rtcIntersect16(pk.valid, rtc, &ctx, &pk.rh);
             for (int l = 0; l < lanes; ++l) {
-              const size_t k = k0 + l;
-              const size_t pix = p0 + pk.pixel[l];
               if (pk.rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID) {
-                const size_t sample = pix * rays.spp + (int(k % per_pixel) / blur);
                 acc[pk.pixel[l]] +=
                     im.shade(rtc, pk.rh.hit.geomID[l], pk.rh.hit.primID[l], pk.rh.hit.u[l], pk.rh.hit.v[l],
-                             pk.rh.ray.tfar[l], orgs[l], dirs[l], rays.footprint_rad[sample], sh, gray);
+                             pk.rh.ray.tfar[l], orgs[l], dirs[l], rays.footprint_rad[lane_sample[l]], sh, gray);
               }
-              if (reuse_samples_for_geometry) writeGeometry(pix, pk, l, dirs[l]);
+              if (reuse_samples_for_geometry) writeGeometry(p0 + pk.pixel[l], pk, l, dirs[l]);
+            }
+            lanes = 0;
+          };
+          for (size_t i = 0; i < np; ++i) {
+            const size_t pix = p0 + i;
+            const size_t pose0 = size_t(rays.time_slot[pix]) * blur;
+            for (int si = 0; si < rays.spp; ++si) {
+              const size_t sample = pix * rays.spp + si;
+              for (int bj = 0; bj < blur; ++bj) {
+                const Eigen::Matrix3f& R = im.R_world_cam[pose0 + bj];
+                dirs[lanes] = R * rays.direction[sample];
+                orgs[lanes] = R * rays.origin[sample] + im.p_world_cam[pose0 + bj];
+                setRay(pk, lanes, orgs[lanes], dirs[lanes]);
+                pk.pixel[lanes] = std::uint32_t(i);
+                lane_sample[lanes] = std::uint32_t(sample);
+                if (++lanes == kPacket) flush();
+              }
             }
           }
+          if (lanes > 0) flush();
           // Geometry along the pixel-centre rays at each row's time.
           if (!reuse_samples_for_geometry) {
             for (size_t q0 = 0; q0 < np; q0 += kPacket) {
-              const int lanes = int(std::min<size_t>(kPacket, np - q0));
-              Eigen::Vector3f dirs[kPacket];
-              for (int l = 0; l < lanes; ++l) {
+              const int glanes = int(std::min<size_t>(kPacket, np - q0));
+              Eigen::Vector3f gdirs[kPacket];
+              for (int l = 0; l < glanes; ++l) {
                 const size_t pix = p0 + q0 + l;
                 const size_t slot = rays.time_slot[pix];
-                dirs[l] = im.R_geom[slot] * rays.center_direction[pix];
+                gdirs[l] = im.R_geom[slot] * rays.center_direction[pix];
                 const Eigen::Vector3f o = im.R_geom[slot] * rays.origin[pix * rays.spp] + im.p_geom[slot];
-                setRay(pk, l, o, dirs[l]);
+                setRay(pk, l, o, gdirs[l]);
               }
-              clearLanes(pk, lanes);
+              clearLanes(pk, glanes);
               rtcIntersect16(pk.valid, rtc, &ctx, &pk.rh);
-              for (int l = 0; l < lanes; ++l) writeGeometry(p0 + q0 + l, pk, l, dirs[l]);
+              for (int l = 0; l < glanes; ++l) writeGeometry(p0 + q0 + l, pk, l, gdirs[l]);
             }
           }
           // Sensor.

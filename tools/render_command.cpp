@@ -33,7 +33,7 @@ struct RenderCliOptions {
   std::string calib;
   std::string pose = "0 0 1.3 0 0 0 1";
   std::string out;
-  std::string depth, normals;
+  std::string depth, normals, ids;
   int spp = 1;
   std::uint64_t seed = 0;
   std::int64_t t_ns = 0;
@@ -84,6 +84,7 @@ render::RenderOptions renderOptions(const RenderCliOptions& o) {
   r.sensor.seed = o.seed;
   r.shading.shadows = o.shadows;
   r.want_normals = !o.normals.empty();
+  r.want_ids = !o.ids.empty();
   try {
     r.validate();
   } catch (const std::invalid_argument& e) {
@@ -118,6 +119,7 @@ void runRender(const RenderCliOptions& o) {
   render::writePng(o.out, out.width, out.height, out.channels, out.image);
   if (!o.depth.empty()) render::writeExr(o.depth, out.width, out.height, out.range_m, "Y", "range_along_ray_m");
   if (!o.normals.empty()) render::writeExrVector(o.normals, out.width, out.height, out.normal_world, "normal_world");
+  if (!o.ids.empty()) render::writeExrIds(o.ids, out.width, out.height, out.mesh_id, out.triangle_id);
   std::printf("rendered %s: %d x %d, %zu valid pixels, %d spp, %zu triangles, BVH %.0f ms, frame %.1f ms\n",
               o.out.c_str(), out.width, out.height, table.pixelCount(), o.spp, renderer.stats().triangles,
               renderer.stats().bvh_build_ms, ms);
@@ -214,6 +216,7 @@ void addRenderCommands(CLI::App& app) {
   render->add_option("--out,-o", o->out, "Output PNG")->required();
   render->add_option("--depth", o->depth, "Output range map (OpenEXR float32, metres along the ray)");
   render->add_option("--normals", o->normals, "Output world-frame normals (OpenEXR RGB float32)");
+  render->add_option("--ids", o->ids, "Output mesh and triangle ids (OpenEXR uint32 channels 'mesh', 'triangle')");
   render->add_option("--spp", o->spp, "Samples per pixel")->capture_default_str();
   render->add_option("--time-ns", o->t_ns, "Frame timestamp (seeds the noise)")->capture_default_str();
   render->callback([o] { runRender(*o); });
