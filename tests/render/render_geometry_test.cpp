@@ -462,3 +462,66 @@ TEST(RenderShading, GammaEncodingMatchesTheFormula) {
 
 }  // namespace
 }  // namespace palsim
+
+namespace palsim {
+namespace {
+
+// Texture filtering that a tracker can live with: a floor covered by a 1-texel checker (2 mm
+// texels, far below the pixel footprint beyond ~0.5 m) renders to an even gray wherever a pixel
+// spans many texels (the mip level of the footprint averages the checker: linear mean 0.5), while
+// the same floor without mip-mapping aliases into noise. Lighting is ambient only, so the expected
+// value is 255 * 0.5 * ambient, gamma 1.
+TEST(RenderShading, MipMappingRemovesCheckerAliasing) {
+  auto render_floor = [](bool mipmaps, std::vector<double>* values) {
+    scenes::Scene scene;
+    const int n = 1024;
+    std::vector<std::uint8_t> rgba(size_t(n) * n * 4, 255);
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+        if ((x + y) % 2) std::fill_n(&rgba[(size_t(y) * n + x) * 4], 3, std::uint8_t(0));
+    scenes::Sampler sampler;
+    sampler.mipmaps = mipmaps;
+    scene.textures.emplace_back("checker", n, n, rgba, sampler);
+    scenes::Material m;
+    m.base_color.texture = 0;
+    scene.materials.push_back(m);
+    scenes::Mesh floor = quadMesh(Eigen::Vector3d(0, 0, -1.2), Eigen::Vector3d::UnitZ(), 4.0, 0);
+    floor.uv0 = {{0, 0}, {4, 0}, {4, 4}, {0, 4}};  // 8 m = 4 periods of 1024 texels: 2 mm texels
+    scene.meshes.push_back(floor);
+    render::Renderer renderer(scene);
+    const camera::RayTable table = camera::buildRayTable(palCamera(), {});
+    render::RenderOptions opt;
+    opt.shading.point_lights.clear();
+    opt.shading.ambient = Eigen::Vector3f::Constant(0.8f);
+    render::RenderOutput out;
+    renderer.render(sequence::viewOf(table), [](std::int64_t) { return Eigen::Isometry3d::Identity(); }, 0, opt,
+                    &out);
+    for (size_t k = 0; k < table.pixelCount(); ++k) {
+      const size_t i = table.pixel_index[k];
+      // Pixels whose footprint on the floor spans >= 4 texels (8 mm): range * footprint >= 8 mm.
+      if (out.range_m[i] > 0 && out.range_m[i] * table.footprint_rad[k] >= 0.008) values->push_back(out.image[i]);
+    }
+  };
+  auto stats = [](const std::vector<double>& v, double* mean, double* sd) {
+    double s = 0, s2 = 0;
+    for (double x : v) s += x, s2 += x * x;
+    *mean = s / v.size();
+    *sd = std::sqrt(std::max(0.0, s2 / v.size() - *mean * *mean));
+  };
+  std::vector<double> filtered, aliased;
+  render_floor(true, &filtered);
+  render_floor(false, &aliased);
+  ASSERT_GT(filtered.size(), 50000u);
+  double mean_f, sd_f, mean_a, sd_a;
+  stats(filtered, &mean_f, &sd_f);
+  stats(aliased, &mean_a, &sd_a);
+  std::printf("checker floor: mip-mapped mean %.1f sd %.2f DN; unfiltered mean %.1f sd %.1f DN (%zu px)\n", mean_f,
+              sd_f, mean_a, sd_a, filtered.size());
+  const double expected = 255 * 0.5 * 0.8;
+  EXPECT_NEAR(mean_f, expected, 2.0);  // the mean of the checker in linear colour (8-bit mips: < 1 DN)
+  EXPECT_LT(sd_f, 3.0);                // even gray: level blending and 8-bit rounding only
+  EXPECT_GT(sd_a, 30.0);               // without mips the same pixels alias into black/white noise
+}
+
+}  // namespace
+}  // namespace palsim
