@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 namespace palsim::camera {
 
@@ -74,13 +77,23 @@ RayTable buildRayTable(const Camera& camera, const RayTableOptions& options) {
             for (int v = tv; v < std::min(tv + 8, t.height); ++v)
               for (int u = tu; u < std::min(tu + 8, t.width); ++u) {
                 if (!cam.unproject(Eigen::Vector2d(u, v), &f)) continue;
-                // Angular size of the pixel: sqrt of its solid angle |df/du x df/dv| (central
-                // differences over one pixel; unproject writes bearings outside the band too).
+                // Angular size of the pixel: sqrt of its solid angle |df/du x df/dv|, by central
+                // differences over one pixel (one-sided at the rim of the model domain, where a
+                // neighbour does not lift; unproject writes bearings outside the band too).
                 cam.unproject(Eigen::Vector2d(u - 0.5, v), &fu0);
                 cam.unproject(Eigen::Vector2d(u + 0.5, v), &fu1);
                 cam.unproject(Eigen::Vector2d(u, v - 0.5), &fv0);
                 cam.unproject(Eigen::Vector2d(u, v + 0.5), &fv1);
-                double pixel_rad = std::sqrt((fu1 - fu0).cross(fv1 - fv0).norm());
+                auto diff = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) -> Eigen::Vector3d {
+                  if (a.allFinite() && b.allFinite()) return b - a;
+                  if (b.allFinite()) return 2 * (b - f);
+                  if (a.allFinite()) return 2 * (f - a);
+                  return Eigen::Vector3d::Zero();
+                };
+                Eigen::Vector3d du = diff(fu0, fu1), dv = diff(fv0, fv1);
+                if (du.isZero()) du = dv.norm() * f.unitOrthogonal();
+                if (dv.isZero()) dv = du.norm() * f.cross(du).normalized();
+                double pixel_rad = std::sqrt(du.cross(dv).norm());
                 if (!std::isfinite(pixel_rad)) pixel_rad = 0;
                 const double theta = thetaOfRay(f);
                 const double th2 = theta * theta;
@@ -103,6 +116,44 @@ RayTable buildRayTable(const Camera& camera, const RayTableOptions& options) {
       },
       camera.model());
   return t;
+}
+
+namespace {
+struct CacheKey {
+  std::string model;
+  std::vector<double> params;
+  int width, height;
+  double theta_min, theta_max;
+  int spp;
+  std::uint64_t seed;
+  std::int64_t line_delay_ns;
+  double k1, k2;
+  auto tie() const {
+    return std::tie(model, params, width, height, theta_min, theta_max, spp, seed, line_delay_ns, k1, k2);
+  }
+  bool operator<(const CacheKey& o) const { return tie() < o.tie(); }
+};
+std::mutex g_cache_mutex;
+std::map<CacheKey, std::shared_ptr<const RayTable>> g_cache;
+}  // namespace
+
+std::shared_ptr<const RayTable> cachedRayTable(const Camera& camera, const RayTableOptions& options) {
+  const CacheKey key{camera.modelName(), camera.params(),  camera.width(),  camera.height(),
+                     camera.thetaMinRad(), camera.thetaMaxRad(), options.spp, options.seed,
+                     options.line_delay_ns, options.vignetting_k1, options.vignetting_k2};
+  {
+    std::lock_guard<std::mutex> lock(g_cache_mutex);
+    auto it = g_cache.find(key);
+    if (it != g_cache.end()) return it->second;
+  }
+  auto table = std::make_shared<const RayTable>(buildRayTable(camera, options));
+  std::lock_guard<std::mutex> lock(g_cache_mutex);
+  return g_cache.emplace(key, std::move(table)).first->second;
+}
+
+void clearRayTableCache() {
+  std::lock_guard<std::mutex> lock(g_cache_mutex);
+  g_cache.clear();
 }
 
 }  // namespace palsim::camera

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "sim/camera/camera.h"
@@ -45,5 +46,11 @@ struct RayTable {
 std::vector<Eigen::Vector2d> subpixelOffsets(int spp, std::uint64_t seed, int u, int v);
 
 RayTable buildRayTable(const Camera& camera, const RayTableOptions& options);
+
+/// The table of (camera, options), built once per process and shared: a sequence renders thousands
+/// of frames through the same lens and spp. Keyed by the model, its parameters, image size, band
+/// and every option; thread-safe. Tables stay cached until clearRayTableCache().
+std::shared_ptr<const RayTable> cachedRayTable(const Camera& camera, const RayTableOptions& options);
+void clearRayTableCache();
 
 }  // namespace palsim::camera

@@ -279,3 +279,47 @@ TEST(Camera, VariantDispatchesToTheModel) {
 
 }  // namespace
 }  // namespace palsim::camera
+
+#include "sim/camera/ray_table.h"
+
+namespace palsim::camera {
+namespace {
+
+// The ray table: every valid pixel (and only those) gets spp unit rays near its centre ray, with
+// the pixel's angular size as footprint; the cache returns the same table for the same inputs.
+TEST(RayTable, CoversTheValidPixelsWithUnitRays) {
+  const Camera cam(TestCamera<MeiCamera<double>>::make());  // 68k valid pixels, half past 90 deg
+  RayTableOptions opt;
+  opt.spp = 4;
+  opt.seed = 9;
+  const auto t = cachedRayTable(cam, opt);
+  EXPECT_EQ(t, cachedRayTable(cam, opt));
+  opt.seed = 10;
+  EXPECT_NE(t, cachedRayTable(cam, opt));
+  const MaskImage mask = cam.mask();
+  long valid = 0;
+  for (auto p : mask.data) valid += p != 0;
+  ASSERT_EQ(long(t->pixelCount()), valid);
+  ASSERT_EQ(t->direction.size(), t->pixelCount() * 4);
+  for (size_t k = 0; k < t->pixelCount(); ++k) ASSERT_EQ(mask.data[t->pixel_index[k]], 255);
+  for (size_t k = 0; k < t->pixelCount(); k += 7) {
+    const std::uint32_t idx = t->pixel_index[k];
+    Eigen::Vector2d px;
+    ASSERT_TRUE(cam.project(t->center_direction[k].cast<double>(), &px));
+    EXPECT_LT((px - Eigen::Vector2d(idx % cam.width(), idx / cam.width())).norm(), 1e-4);  // float rays
+    for (int s = 0; s < 4; ++s) {
+      const Eigen::Vector3f& d = t->direction[k * 4 + s];
+      EXPECT_NEAR(d.norm(), 1.f, 1e-6f);
+      // Each sample lands inside its pixel's square (float rays: 1e-3 px of slack).
+      Eigen::Vector2d sp;
+      cam.project(d.cast<double>(), &sp);
+      EXPECT_LE((sp - Eigen::Vector2d(idx % cam.width(), idx / cam.width())).lpNorm<Eigen::Infinity>(), 0.5 + 1e-3);
+      // The footprint is the pixel's angular size over sqrt(spp).
+      EXPECT_GT(t->footprint_rad[k * 4 + s], 0.f);
+    }
+  }
+  clearRayTableCache();
+}
+
+}  // namespace
+}  // namespace palsim::camera
