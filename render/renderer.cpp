@@ -57,7 +57,14 @@ struct MeshData {
   const scenes::Material* material = nullptr;
   int mesh_index = 0;
   std::vector<Eigen::Vector3f> normal;  // per triangle, unit, world frame
-  std::vector<float> base_uv_per_m;     // per triangle: sqrt(uv area / world area) of the base-colour UVs
+  // What the base-colour lookup of a triangle needs, in one place (one cache line instead of the
+  // index -> three UVs chain): its three UVs with KHR_texture_transform applied, and its texel
+  // density sqrt(uv area / world area) * sqrt(texture width * height), texels per metre.
+  struct TriTexture {
+    Eigen::Vector2f uv[3];
+    float texels_per_m;
+  };
+  std::vector<TriTexture> base_tri;     // empty if the material has no base-colour texture
   std::vector<float> emissive_uv_per_m;
   bool grey_factors = false;  // base colour and emissive factors have r = g = b (gray fast path)
 };
@@ -158,7 +165,7 @@ struct Renderer::Impl {
       const auto* euv = et.texcoord == 1 ? &mesh.uv1 : &mesh.uv0;
       const bool base_tex = bt.texture >= 0 && buv->size() == mesh.positions.size();
       const bool emis_tex = et.texture >= 0 && euv->size() == mesh.positions.size();
-      if (base_tex) md.base_uv_per_m.resize(ntri);
+      if (base_tex) md.base_tri.resize(ntri);
       if (emis_tex) md.emissive_uv_per_m.resize(ntri);
       for (size_t t = 0; t < ntri; ++t) {
         const std::uint32_t a = mesh.indices[3 * t], b = mesh.indices[3 * t + 1], c = mesh.indices[3 * t + 2];
@@ -166,7 +173,15 @@ struct Renderer::Impl {
             (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
         const float area = 0.5f * n.norm();
         md.normal[t] = area > 0 ? Eigen::Vector3f(n / (2 * area)) : Eigen::Vector3f::UnitZ();
-        if (base_tex) md.base_uv_per_m[t] = uvDensity(*buv, bt.uv_transform, a, b, c, area);
+        if (base_tex) {
+          MeshData::TriTexture& tt = md.base_tri[t];
+          const std::uint32_t abc[3] = {a, b, c};
+          for (int k = 0; k < 3; ++k)
+            tt.uv[k] = bt.uv_transform.topLeftCorner<2, 2>() * (*buv)[abc[k]] + bt.uv_transform.topRightCorner<2, 1>();
+          const scenes::Texture& tex = scene.textures[bt.texture];
+          tt.texels_per_m = uvDensity(*buv, bt.uv_transform, a, b, c, area) *
+                            std::sqrt(float(tex.width()) * float(tex.height()));
+        }
         if (emis_tex) md.emissive_uv_per_m[t] = uvDensity(*euv, et.uv_transform, a, b, c, area);
       }
       stats.triangles += ntri;
@@ -197,6 +212,12 @@ struct Renderer::Impl {
     return {tuv, texels > 0 ? std::log2(texels) : -16.f};
   }
 
+  // Base-colour lookup of a hit from its triangle's precomputed UVs and density.
+  static TexLookup baseLookup(const MeshData::TriTexture& tt, float bu, float bv, float footprint_m, float inv_cos) {
+    const float texels = footprint_m * tt.texels_per_m * std::sqrt(inv_cos);
+    return {(1 - bu - bv) * tt.uv[0] + bu * tt.uv[1] + bv * tt.uv[2], texels > 0 ? std::log2(texels) : -16.f};
+  }
+
   // Radiance (linear RGB) of a hit; `dir` is the world ray direction (unit).
   Eigen::Vector3f shade(RTCScene rtc, unsigned geom_id, unsigned prim_id, float bu, float bv, float t,
                         const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float footprint_rad,
@@ -204,8 +225,7 @@ struct Renderer::Impl {
     const MeshData& md = meshes[geom_id];
     const scenes::Mesh& mesh = *md.mesh;
     const scenes::Material& mat = *md.material;
-    const std::uint32_t a = mesh.indices[3 * prim_id], b = mesh.indices[3 * prim_id + 1],
-                        c = mesh.indices[3 * prim_id + 2];
+    const std::uint32_t* abc = mesh.indices.data() + 3 * prim_id;  // read only for emissive textures
     Eigen::Vector3f n = md.normal[prim_id];
     float cos_i = n.dot(dir);
     if (cos_i > 0) n = -n;  // double-sided: face the viewer
@@ -232,34 +252,31 @@ struct Renderer::Impl {
       if (sh.shadows && occluded(rtc, p_off, to, kInf)) continue;
       irradiance += l.irradiance * ndl;
     }
-    const auto& buv = mat.base_color.texcoord == 1 ? mesh.uv1 : mesh.uv0;
     const auto& euv = mat.emissive.texcoord == 1 ? mesh.uv1 : mesh.uv0;
     if (gray && md.grey_factors) {
       // Gray fast path (lights and factors gray): Y(albedo * E) = E Y(albedo), and the luminance
       // pyramid gives Y(texture) without decoding RGB.
       float albedo = mat.base_color_factor.x();
-      if (!md.base_uv_per_m.empty()) {
-        const TexLookup q = textureLookup(mat.base_color, buv, a, b, c, bu, bv, md.base_uv_per_m[prim_id],
-                                          footprint_m, inv_cos);
+      if (!md.base_tri.empty()) {
+        const TexLookup q = baseLookup(md.base_tri[prim_id], bu, bv, footprint_m, inv_cos);
         albedo *= scene.textures[mat.base_color.texture].sampleLuminance(q.uv, q.lod);
       }
       float emission = mat.emissive_factor.x();
       if (!md.emissive_uv_per_m.empty()) {
-        const TexLookup q = textureLookup(mat.emissive, euv, a, b, c, bu, bv, md.emissive_uv_per_m[prim_id],
+        const TexLookup q = textureLookup(mat.emissive, euv, abc[0], abc[1], abc[2], bu, bv, md.emissive_uv_per_m[prim_id],
                                           footprint_m, inv_cos);
         emission *= scene.textures[mat.emissive.texture].sampleLuminance(q.uv, q.lod);
       }
       return Eigen::Vector3f::Constant(albedo * irradiance.x() + emission);
     }
     Eigen::Vector4f albedo = mat.base_color_factor;
-    if (!md.base_uv_per_m.empty()) {
-      const TexLookup q = textureLookup(mat.base_color, buv, a, b, c, bu, bv, md.base_uv_per_m[prim_id],
-                                        footprint_m, inv_cos);
+    if (!md.base_tri.empty()) {
+      const TexLookup q = baseLookup(md.base_tri[prim_id], bu, bv, footprint_m, inv_cos);
       albedo = albedo.cwiseProduct(scene.textures[mat.base_color.texture].sample(q.uv, q.lod));
     }
     Eigen::Vector3f emission = mat.emissive_factor;
     if (!md.emissive_uv_per_m.empty()) {
-      const TexLookup q = textureLookup(mat.emissive, euv, a, b, c, bu, bv, md.emissive_uv_per_m[prim_id],
+      const TexLookup q = textureLookup(mat.emissive, euv, abc[0], abc[1], abc[2], bu, bv, md.emissive_uv_per_m[prim_id],
                                         footprint_m, inv_cos);
       emission = emission.cwiseProduct(scene.textures[mat.emissive.texture].sample(q.uv, q.lod).head<3>());
     }
