@@ -116,6 +116,38 @@ class CameraBase {
   const Derived& derived() const { return static_cast<const Derived&>(*this); }
 };
 
+/// CRTP base of the models with a fixed parameter vector: owns the parameters and keeps the band when
+/// they change. The model provides `void updateDerived()` (recomputes what depends on the
+/// parameters, e.g. the model domain) and befriends this base.
+template <typename Derived, typename Scalar, int NumParams>
+class FixedParamCamera : public CameraBase<Derived, Scalar, NumParams> {
+ public:
+  using ParamVector = Eigen::Matrix<Scalar, NumParams, 1>;
+
+  ParamVector params() const { return p_; }
+  /// Sets the parameters; the band stays as it was (clipped to the new model domain).
+  void setParams(const ParamVector& p) {
+    const Scalar tmin = this->thetaMinRad(), tmax = this->thetaMaxRad();
+    p_ = p;
+    static_cast<Derived&>(*this).updateDerived();
+    this->setBand(tmin, tmax);
+  }
+
+ protected:
+  FixedParamCamera() = default;
+  /// The band is set to the whole model domain.
+  FixedParamCamera(int width, int height, const ParamVector& params) : p_(params) {
+    this->setImageSize(width, height);
+  }
+  /// Called by the model's constructor once its own members exist.
+  void finishConstruction() {
+    static_cast<Derived&>(*this).updateDerived();
+    this->resetBand();
+  }
+
+  ParamVector p_ = ParamVector::Zero();
+};
+
 /// Tolerance for iterative solvers: a few ulps above the scalar's epsilon.
 template <typename Scalar>
 constexpr Scalar solverTolerance() {

@@ -6,18 +6,8 @@ namespace palsim::camera {
 
 template <typename Scalar>
 DoubleSphereCamera<Scalar>::DoubleSphereCamera(int width, int height, const ParamVector& params)
-    : p_(params) {
-  this->setImageSize(width, height);
-  updateDerived();
-  this->resetBand();
-}
-
-template <typename Scalar>
-void DoubleSphereCamera<Scalar>::setParams(const ParamVector& p) {
-  const Scalar tmin = this->thetaMinRad(), tmax = this->thetaMaxRad();
-  p_ = p;
-  updateDerived();
-  this->setBand(tmin, tmax);
+    : Base(width, height, params) {
+  this->finishConstruction();
 }
 
 template <typename Scalar>

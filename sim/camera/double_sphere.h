@@ -19,8 +19,9 @@
 namespace palsim::camera {
 
 template <typename Scalar>
-class DoubleSphereCamera : public CameraBase<DoubleSphereCamera<Scalar>, Scalar, 6> {
-  using Base = CameraBase<DoubleSphereCamera<Scalar>, Scalar, 6>;
+class DoubleSphereCamera : public FixedParamCamera<DoubleSphereCamera<Scalar>, Scalar, 6> {
+  using Base = FixedParamCamera<DoubleSphereCamera<Scalar>, Scalar, 6>;
+  friend Base;
 
  public:
   static constexpr int kNumParams = 6;
@@ -31,8 +32,8 @@ class DoubleSphereCamera : public CameraBase<DoubleSphereCamera<Scalar>, Scalar,
   DoubleSphereCamera() = default;
   DoubleSphereCamera(int width, int height, const ParamVector& params);
 
-  ParamVector params() const { return p_; }
-  void setParams(const ParamVector& p);
+  using Base::params;
+  using Base::setParams;
 
   bool projectModel(const Vec3<Scalar>& ray, Vec2<Scalar>* px, Mat23<Scalar>* J_px_ray,
                     JacobianParams* J_px_params) const;
@@ -43,7 +44,7 @@ class DoubleSphereCamera : public CameraBase<DoubleSphereCamera<Scalar>, Scalar,
   bool inDomain(const Vec3<Scalar>& ray) const;
   void updateDerived();
 
-  ParamVector p_ = ParamVector::Zero();
+  using Base::p_;
   Scalar w2_ = 0, theta_limit_ = 0;
 };
 

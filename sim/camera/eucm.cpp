@@ -5,18 +5,8 @@
 namespace palsim::camera {
 
 template <typename Scalar>
-EucmCamera<Scalar>::EucmCamera(int width, int height, const ParamVector& params) : p_(params) {
-  this->setImageSize(width, height);
-  updateDerived();
-  this->resetBand();
-}
-
-template <typename Scalar>
-void EucmCamera<Scalar>::setParams(const ParamVector& p) {
-  const Scalar tmin = this->thetaMinRad(), tmax = this->thetaMaxRad();
-  p_ = p;
-  updateDerived();
-  this->setBand(tmin, tmax);
+EucmCamera<Scalar>::EucmCamera(int width, int height, const ParamVector& params) : Base(width, height, params) {
+  this->finishConstruction();
 }
 
 template <typename Scalar>

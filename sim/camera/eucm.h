@@ -18,8 +18,9 @@
 namespace palsim::camera {
 
 template <typename Scalar>
-class EucmCamera : public CameraBase<EucmCamera<Scalar>, Scalar, 6> {
-  using Base = CameraBase<EucmCamera<Scalar>, Scalar, 6>;
+class EucmCamera : public FixedParamCamera<EucmCamera<Scalar>, Scalar, 6> {
+  using Base = FixedParamCamera<EucmCamera<Scalar>, Scalar, 6>;
+  friend Base;
 
  public:
   static constexpr int kNumParams = 6;
@@ -30,8 +31,8 @@ class EucmCamera : public CameraBase<EucmCamera<Scalar>, Scalar, 6> {
   EucmCamera() = default;
   EucmCamera(int width, int height, const ParamVector& params);
 
-  ParamVector params() const { return p_; }
-  void setParams(const ParamVector& p);
+  using Base::params;
+  using Base::setParams;
 
   bool projectModel(const Vec3<Scalar>& ray, Vec2<Scalar>* px, Mat23<Scalar>* J_px_ray,
                     JacobianParams* J_px_params) const;
@@ -42,7 +43,7 @@ class EucmCamera : public CameraBase<EucmCamera<Scalar>, Scalar, 6> {
   bool inDomain(const Vec3<Scalar>& ray) const;
   void updateDerived();
 
-  ParamVector p_ = ParamVector::Zero();
+  using Base::p_;
   Scalar theta_limit_ = 0;
 };
 

@@ -18,8 +18,9 @@
 namespace palsim::camera {
 
 template <typename Scalar>
-class KannalaBrandtCamera : public CameraBase<KannalaBrandtCamera<Scalar>, Scalar, 8> {
-  using Base = CameraBase<KannalaBrandtCamera<Scalar>, Scalar, 8>;
+class KannalaBrandtCamera : public FixedParamCamera<KannalaBrandtCamera<Scalar>, Scalar, 8> {
+  using Base = FixedParamCamera<KannalaBrandtCamera<Scalar>, Scalar, 8>;
+  friend Base;
 
  public:
   static constexpr int kNumParams = 8;
@@ -30,8 +31,8 @@ class KannalaBrandtCamera : public CameraBase<KannalaBrandtCamera<Scalar>, Scala
   KannalaBrandtCamera() = default;
   KannalaBrandtCamera(int width, int height, const ParamVector& params);
 
-  ParamVector params() const { return p_; }
-  void setParams(const ParamVector& p);
+  using Base::params;
+  using Base::setParams;
 
   bool projectModel(const Vec3<Scalar>& ray, Vec2<Scalar>* px, Mat23<Scalar>* J_px_ray,
                     JacobianParams* J_px_params) const;
@@ -43,7 +44,7 @@ class KannalaBrandtCamera : public CameraBase<KannalaBrandtCamera<Scalar>, Scala
   Scalar thetaDDerivative(Scalar theta) const;
   void updateDerived();
 
-  ParamVector p_ = ParamVector::Zero();
+  using Base::p_;
   Scalar theta_limit_ = 0;
 };
 

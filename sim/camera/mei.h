@@ -20,8 +20,9 @@
 namespace palsim::camera {
 
 template <typename Scalar>
-class MeiCamera : public CameraBase<MeiCamera<Scalar>, Scalar, 9> {
-  using Base = CameraBase<MeiCamera<Scalar>, Scalar, 9>;
+class MeiCamera : public FixedParamCamera<MeiCamera<Scalar>, Scalar, 9> {
+  using Base = FixedParamCamera<MeiCamera<Scalar>, Scalar, 9>;
+  friend Base;
 
  public:
   static constexpr int kNumParams = 9;
@@ -33,8 +34,8 @@ class MeiCamera : public CameraBase<MeiCamera<Scalar>, Scalar, 9> {
   /// params in the order above. The band is set to the whole model domain.
   MeiCamera(int width, int height, const ParamVector& params);
 
-  ParamVector params() const { return p_; }
-  void setParams(const ParamVector& p);
+  using Base::params;
+  using Base::setParams;
 
   bool projectModel(const Vec3<Scalar>& ray, Vec2<Scalar>* px, Mat23<Scalar>* J_px_ray,
                     JacobianParams* J_px_params) const;
@@ -46,7 +47,7 @@ class MeiCamera : public CameraBase<MeiCamera<Scalar>, Scalar, 9> {
   bool inDomain(const Vec3<Scalar>& ray) const;
   void updateDerived();
 
-  ParamVector p_ = ParamVector::Zero();
+  using Base::p_;
   Scalar w_ = 0, r_max_ = 0, theta_limit_ = 0;
 };
 

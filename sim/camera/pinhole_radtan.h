@@ -14,8 +14,9 @@
 namespace palsim::camera {
 
 template <typename Scalar>
-class PinholeRadtanCamera : public CameraBase<PinholeRadtanCamera<Scalar>, Scalar, 8> {
-  using Base = CameraBase<PinholeRadtanCamera<Scalar>, Scalar, 8>;
+class PinholeRadtanCamera : public FixedParamCamera<PinholeRadtanCamera<Scalar>, Scalar, 8> {
+  using Base = FixedParamCamera<PinholeRadtanCamera<Scalar>, Scalar, 8>;
+  friend Base;
 
  public:
   static constexpr int kNumParams = 8;
@@ -26,8 +27,8 @@ class PinholeRadtanCamera : public CameraBase<PinholeRadtanCamera<Scalar>, Scala
   PinholeRadtanCamera() = default;
   PinholeRadtanCamera(int width, int height, const ParamVector& params);
 
-  ParamVector params() const { return p_; }
-  void setParams(const ParamVector& p);
+  using Base::params;
+  using Base::setParams;
 
   bool projectModel(const Vec3<Scalar>& ray, Vec2<Scalar>* px, Mat23<Scalar>* J_px_ray,
                     JacobianParams* J_px_params) const;
@@ -38,7 +39,7 @@ class PinholeRadtanCamera : public CameraBase<PinholeRadtanCamera<Scalar>, Scala
   RadTan<Scalar> radtan() const { return {p_(4), p_(5), p_(6), p_(7)}; }
   void updateDerived();
 
-  ParamVector p_ = ParamVector::Zero();
+  using Base::p_;
   Scalar r_max_ = 0, theta_limit_ = 0;
 };
 
