@@ -136,7 +136,7 @@ class FixedParamCamera : public CameraBase<Derived, Scalar, NumParams> {
  protected:
   FixedParamCamera() = default;
   /// The band is set to the whole model domain.
-  FixedParamCamera(int width, int height, const ParamVector& params) : p_(params) {
+  FixedParamCamera(int width, int height, const ParamVector& p) : p_(p) {
     this->setImageSize(width, height);
   }
   /// Called by the model's constructor once its own members exist.

@@ -5,8 +5,8 @@
 namespace palsim::camera {
 
 template <typename Scalar>
-DoubleSphereCamera<Scalar>::DoubleSphereCamera(int width, int height, const ParamVector& params)
-    : Base(width, height, params) {
+DoubleSphereCamera<Scalar>::DoubleSphereCamera(int width, int height, const ParamVector& p)
+    : Base(width, height, p) {
   this->finishConstruction();
 }
 

@@ -30,7 +30,7 @@ class DoubleSphereCamera : public FixedParamCamera<DoubleSphereCamera<Scalar>, S
   using typename Base::ParamVector;
 
   DoubleSphereCamera() = default;
-  DoubleSphereCamera(int width, int height, const ParamVector& params);
+  DoubleSphereCamera(int width, int height, const ParamVector& p);
 
   using Base::params;
   using Base::setParams;

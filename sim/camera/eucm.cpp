@@ -5,7 +5,7 @@
 namespace palsim::camera {
 
 template <typename Scalar>
-EucmCamera<Scalar>::EucmCamera(int width, int height, const ParamVector& params) : Base(width, height, params) {
+EucmCamera<Scalar>::EucmCamera(int width, int height, const ParamVector& p) : Base(width, height, p) {
   this->finishConstruction();
 }
 

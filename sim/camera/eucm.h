@@ -29,7 +29,7 @@ class EucmCamera : public FixedParamCamera<EucmCamera<Scalar>, Scalar, 6> {
   using typename Base::ParamVector;
 
   EucmCamera() = default;
-  EucmCamera(int width, int height, const ParamVector& params);
+  EucmCamera(int width, int height, const ParamVector& p);
 
   using Base::params;
   using Base::setParams;

@@ -5,8 +5,8 @@
 namespace palsim::camera {
 
 template <typename Scalar>
-KannalaBrandtCamera<Scalar>::KannalaBrandtCamera(int width, int height, const ParamVector& params)
-    : Base(width, height, params) {
+KannalaBrandtCamera<Scalar>::KannalaBrandtCamera(int width, int height, const ParamVector& p)
+    : Base(width, height, p) {
   this->finishConstruction();
 }
 

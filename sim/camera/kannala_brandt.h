@@ -29,7 +29,7 @@ class KannalaBrandtCamera : public FixedParamCamera<KannalaBrandtCamera<Scalar>,
   using typename Base::ParamVector;
 
   KannalaBrandtCamera() = default;
-  KannalaBrandtCamera(int width, int height, const ParamVector& params);
+  KannalaBrandtCamera(int width, int height, const ParamVector& p);
 
   using Base::params;
   using Base::setParams;

@@ -6,7 +6,7 @@
 namespace palsim::camera {
 
 template <typename Scalar>
-MeiCamera<Scalar>::MeiCamera(int width, int height, const ParamVector& params) : Base(width, height, params) {
+MeiCamera<Scalar>::MeiCamera(int width, int height, const ParamVector& p) : Base(width, height, p) {
   this->finishConstruction();
 }
 

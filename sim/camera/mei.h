@@ -32,7 +32,7 @@ class MeiCamera : public FixedParamCamera<MeiCamera<Scalar>, Scalar, 9> {
 
   MeiCamera() = default;
   /// params in the order above. The band is set to the whole model domain.
-  MeiCamera(int width, int height, const ParamVector& params);
+  MeiCamera(int width, int height, const ParamVector& p);
 
   using Base::params;
   using Base::setParams;

@@ -5,8 +5,8 @@
 namespace palsim::camera {
 
 template <typename Scalar>
-PinholeRadtanCamera<Scalar>::PinholeRadtanCamera(int width, int height, const ParamVector& params)
-    : Base(width, height, params) {
+PinholeRadtanCamera<Scalar>::PinholeRadtanCamera(int width, int height, const ParamVector& p)
+    : Base(width, height, p) {
   this->finishConstruction();
 }
 

@@ -25,7 +25,7 @@ class PinholeRadtanCamera : public FixedParamCamera<PinholeRadtanCamera<Scalar>,
   using typename Base::ParamVector;
 
   PinholeRadtanCamera() = default;
-  PinholeRadtanCamera(int width, int height, const ParamVector& params);
+  PinholeRadtanCamera(int width, int height, const ParamVector& p);
 
   using Base::params;
   using Base::setParams;
