@@ -18,6 +18,7 @@ option(PALSIM_BUILD_TESTS "Build the GoogleTest suites" ON)
 include(cmake/palsim.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)

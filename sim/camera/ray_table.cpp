@@ -6,6 +6,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <tuple>
 
 namespace palsim::camera {
@@ -69,52 +70,76 @@ RayTable buildRayTable(const Camera& camera, const RayTableOptions& options) {
     t.slot_time_ns = {0};
   }
   const float inv_sqrt_spp = float(1.0 / std::sqrt(double(options.spp)));
-  std::visit(
-      [&](const auto& cam) {  // one dispatch for the whole table
-        Eigen::Vector3d f, fu0, fu1, fv0, fv1;
-        for (int tv = 0; tv < t.height; tv += 8)
-          for (int tu = 0; tu < t.width; tu += 8)
-            for (int v = tv; v < std::min(tv + 8, t.height); ++v)
-              for (int u = tu; u < std::min(tu + 8, t.width); ++u) {
-                if (!cam.unproject(Eigen::Vector2d(u, v), &f)) continue;
-                // Angular size of the pixel: sqrt of its solid angle |df/du x df/dv|, by central
-                // differences over one pixel (one-sided at the rim of the model domain, where a
-                // neighbour does not lift; unproject writes bearings outside the band too).
-                cam.unproject(Eigen::Vector2d(u - 0.5, v), &fu0);
-                cam.unproject(Eigen::Vector2d(u + 0.5, v), &fu1);
-                cam.unproject(Eigen::Vector2d(u, v - 0.5), &fv0);
-                cam.unproject(Eigen::Vector2d(u, v + 0.5), &fv1);
-                auto diff = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) -> Eigen::Vector3d {
-                  if (a.allFinite() && b.allFinite()) return b - a;
-                  if (b.allFinite()) return 2 * (b - f);
-                  if (a.allFinite()) return 2 * (f - a);
-                  return Eigen::Vector3d::Zero();
-                };
-                Eigen::Vector3d du = diff(fu0, fu1), dv = diff(fv0, fv1);
-                if (du.isZero()) du = dv.norm() * f.unitOrthogonal();
-                if (dv.isZero()) dv = du.norm() * f.cross(du).normalized();
-                double pixel_rad = std::sqrt(du.cross(dv).norm());
-                if (!std::isfinite(pixel_rad)) pixel_rad = 0;
-                const double theta = thetaOfRay(f);
-                const double th2 = theta * theta;
-                const double vig =
-                    std::clamp(1.0 + options.vignetting_k1 * th2 + options.vignetting_k2 * th2 * th2, 0.0, 1.0);
-                t.pixel_index.push_back(std::uint32_t(v) * std::uint32_t(t.width) + std::uint32_t(u));
-                t.vignetting.push_back(float(vig));
-                t.center_direction.push_back(f.cast<float>());
-                t.time_slot.push_back(rolling ? std::uint32_t(v) : 0u);
-                for (const Eigen::Vector2d& o : subpixelOffsets(options.spp, options.seed, u, v)) {
-                  Eigen::Vector3d s;
-                  // A sub-sample outside the model domain (only at the domain's rim) takes the centre ray.
-                  cam.unproject(Eigen::Vector2d(u + o.x(), v + o.y()), &s);
-                  if (!s.allFinite()) s = f;
-                  t.origin.emplace_back(0.f, 0.f, 0.f);
-                  t.direction.push_back(s.cast<float>().normalized());
-                  t.footprint_rad.push_back(float(pixel_rad) * inv_sqrt_spp);
+  // Bands of 8-pixel tile rows are filled in parallel, then concatenated in order: the table is the
+  // same whatever the thread count.
+  auto fillBand = [&](RayTable& part, int tv_begin, int tv_end) {
+    std::visit(
+        [&](const auto& cam) {  // one dispatch per band
+          RayTable& t_out = part;
+          Eigen::Vector3d f, fu0, fu1, fv0, fv1;
+          for (int tv = tv_begin; tv < tv_end; tv += 8)
+            for (int tu = 0; tu < t.width; tu += 8)
+              for (int v = tv; v < std::min(tv + 8, t.height); ++v)
+                for (int u = tu; u < std::min(tu + 8, t.width); ++u) {
+                  if (!cam.unproject(Eigen::Vector2d(u, v), &f)) continue;
+                  // Angular size of the pixel: sqrt of its solid angle |df/du x df/dv|, by central
+                  // differences over one pixel (one-sided at the rim of the model domain, where a
+                  // neighbour does not lift; unproject writes bearings outside the band too).
+                  cam.unproject(Eigen::Vector2d(u - 0.5, v), &fu0);
+                  cam.unproject(Eigen::Vector2d(u + 0.5, v), &fu1);
+                  cam.unproject(Eigen::Vector2d(u, v - 0.5), &fv0);
+                  cam.unproject(Eigen::Vector2d(u, v + 0.5), &fv1);
+                  auto diff = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) -> Eigen::Vector3d {
+                    if (a.allFinite() && b.allFinite()) return b - a;
+                    if (b.allFinite()) return 2 * (b - f);
+                    if (a.allFinite()) return 2 * (f - a);
+                    return Eigen::Vector3d::Zero();
+                  };
+                  Eigen::Vector3d du = diff(fu0, fu1), dv = diff(fv0, fv1);
+                  if (du.isZero()) du = dv.norm() * f.unitOrthogonal();
+                  if (dv.isZero()) dv = du.norm() * f.cross(du).normalized();
+                  double pixel_rad = std::sqrt(du.cross(dv).norm());
+                  if (!std::isfinite(pixel_rad)) pixel_rad = 0;
+                  const double theta = thetaOfRay(f);
+                  const double th2 = theta * theta;
+                  const double vig = std::clamp(
+                      1.0 + options.vignetting_k1 * th2 + options.vignetting_k2 * th2 * th2, 0.0, 1.0);
+                  t_out.pixel_index.push_back(std::uint32_t(v) * std::uint32_t(t.width) + std::uint32_t(u));
+                  t_out.vignetting.push_back(float(vig));
+                  t_out.center_direction.push_back(f.cast<float>());
+                  t_out.time_slot.push_back(rolling ? std::uint32_t(v) : 0u);
+                  for (const Eigen::Vector2d& o : subpixelOffsets(options.spp, options.seed, u, v)) {
+                    Eigen::Vector3d s;
+                    // A sub-sample outside the model domain (only at the domain's rim) takes the centre ray.
+                    cam.unproject(Eigen::Vector2d(u + o.x(), v + o.y()), &s);
+                    if (!s.allFinite()) s = f;
+                    t_out.origin.emplace_back(0.f, 0.f, 0.f);
+                    t_out.direction.push_back(s.cast<float>().normalized());
+                    t_out.footprint_rad.push_back(float(pixel_rad) * inv_sqrt_spp);
+                  }
                 }
-              }
-      },
-      camera.model());
+        },
+        camera.model());
+  };
+  const int tile_rows = (t.height + 7) / 8;
+  const int threads = std::max(1, std::min<int>(int(std::thread::hardware_concurrency()), tile_rows));
+  std::vector<RayTable> parts(threads);
+  std::vector<std::thread> workers;
+  for (int i = 0; i < threads; ++i) {
+    const int b = 8 * (tile_rows * i / threads), e = 8 * (tile_rows * (i + 1) / threads);
+    workers.emplace_back([&, i, b, e] { fillBand(parts[i], b, e); });
+  }
+  for (auto& w : workers) w.join();
+  auto append = [](auto& dst, const auto& src) { dst.insert(dst.end(), src.begin(), src.end()); };
+  for (const RayTable& part : parts) {
+    append(t.pixel_index, part.pixel_index);
+    append(t.vignetting, part.vignetting);
+    append(t.center_direction, part.center_direction);
+    append(t.time_slot, part.time_slot);
+    append(t.origin, part.origin);
+    append(t.direction, part.direction);
+    append(t.footprint_rad, part.footprint_rad);
+  }
   return t;
 }
 
@@ -138,8 +163,8 @@ std::map<CacheKey, std::shared_ptr<const RayTable>> g_cache;
 }  // namespace
 
 std::shared_ptr<const RayTable> cachedRayTable(const Camera& camera, const RayTableOptions& options) {
-  const CacheKey key{camera.modelName(), camera.params(),  camera.width(),  camera.height(),
-                     camera.thetaMinRad(), camera.thetaMaxRad(), options.spp, options.seed,
+  const CacheKey key{camera.modelName(),    camera.params(),       camera.width(),       camera.height(),
+                     camera.thetaMinRad(),  camera.thetaMaxRad(),  options.spp,          options.seed,
                      options.line_delay_ns, options.vignetting_k1, options.vignetting_k2};
   {
     std::lock_guard<std::mutex> lock(g_cache_mutex);
