@@ -34,6 +34,26 @@ Imf::Header makeHeader(int width, int height, const std::string& quantity) {
   return header;
 }
 
+// Writes an EXR through path + ".tmp": `fill(header, framebuffer)` declares the channels and their
+// slices; the file is renamed into place only when complete.
+template <class Fill>
+void writeExrAtomically(const std::string& path, int width, int height, const std::string& quantity, Fill fill) {
+  const std::string tmp = path + ".tmp";
+  try {
+    Imf::Header header = makeHeader(width, height, quantity);
+    Imf::FrameBuffer fb;
+    fill(header, fb);
+    Imf::OutputFile file(tmp.c_str(), header);
+    file.setFrameBuffer(fb);
+    file.writePixels(height);
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw ImageIoError(path + ": " + e.what());
+  }
+  commit(tmp, path);
+}
+
 }  // namespace
 
 void writePng(const std::string& path, int width, int height, int channels, const std::vector<std::uint8_t>& pixels) {
@@ -58,69 +78,37 @@ void writePng(const std::string& path, int width, int height, int channels, cons
 void writeExr(const std::string& path, int width, int height, const std::vector<float>& values, const std::string& channel,
               const std::string& quantity) {
   if (values.size() != size_t(width) * height) throw ImageIoError(path + ": pixel count does not match the size");
-  const std::string tmp = path + ".tmp";
-  try {
-    Imf::Header header = makeHeader(width, height, quantity);
+  writeExrAtomically(path, width, height, quantity, [&](Imf::Header& header, Imf::FrameBuffer& fb) {
     header.channels().insert(channel, Imf::Channel(Imf::FLOAT));
-    Imf::OutputFile file(tmp.c_str(), header);
-    Imf::FrameBuffer fb;
     fb.insert(channel, Imf::Slice(Imf::FLOAT, (char*)values.data(), sizeof(float), sizeof(float) * width));
-    file.setFrameBuffer(fb);
-    file.writePixels(height);
-  } catch (const std::exception& e) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw ImageIoError(path + ": " + e.what());
-  }
-  commit(tmp, path);
+  });
 }
 
 void writeExrVector(const std::string& path, int width, int height, const std::vector<Eigen::Vector3f>& values,
                     const std::string& quantity) {
   if (values.size() != size_t(width) * height) throw ImageIoError(path + ": pixel count does not match the size");
-  const std::string tmp = path + ".tmp";
-  try {
-    Imf::Header header = makeHeader(width, height, quantity);
-    for (const char* c : {"R", "G", "B"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
-    Imf::OutputFile file(tmp.c_str(), header);
-    Imf::FrameBuffer fb;
+  writeExrAtomically(path, width, height, quantity, [&](Imf::Header& header, Imf::FrameBuffer& fb) {
     const char* base = reinterpret_cast<const char*>(values.data());
     const size_t xs = sizeof(Eigen::Vector3f), ys = xs * width;
-    fb.insert("R", Imf::Slice(Imf::FLOAT, (char*)base, xs, ys));
-    fb.insert("G", Imf::Slice(Imf::FLOAT, (char*)base + sizeof(float), xs, ys));
-    fb.insert("B", Imf::Slice(Imf::FLOAT, (char*)base + 2 * sizeof(float), xs, ys));
-    file.setFrameBuffer(fb);
-    file.writePixels(height);
-  } catch (const std::exception& e) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw ImageIoError(path + ": " + e.what());
-  }
-  commit(tmp, path);
+    const char* names[3] = {"R", "G", "B"};
+    for (int c = 0; c < 3; ++c) {
+      header.channels().insert(names[c], Imf::Channel(Imf::FLOAT));
+      fb.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)base + c * sizeof(float), xs, ys));
+    }
+  });
 }
 
 void writeExrIds(const std::string& path, int width, int height, const std::vector<std::uint32_t>& mesh_id,
                  const std::vector<std::uint32_t>& triangle_id) {
   if (mesh_id.size() != size_t(width) * height || triangle_id.size() != mesh_id.size())
     throw ImageIoError(path + ": pixel count does not match the size");
-  const std::string tmp = path + ".tmp";
-  try {
-    Imf::Header header = makeHeader(width, height, "primitive_id");
+  writeExrAtomically(path, width, height, "primitive_id", [&](Imf::Header& header, Imf::FrameBuffer& fb) {
+    const size_t xs = sizeof(std::uint32_t), ys = xs * width;
     header.channels().insert("mesh", Imf::Channel(Imf::UINT));
     header.channels().insert("triangle", Imf::Channel(Imf::UINT));
-    Imf::OutputFile file(tmp.c_str(), header);
-    Imf::FrameBuffer fb;
-    const size_t xs = sizeof(std::uint32_t), ys = xs * width;
     fb.insert("mesh", Imf::Slice(Imf::UINT, (char*)mesh_id.data(), xs, ys));
     fb.insert("triangle", Imf::Slice(Imf::UINT, (char*)triangle_id.data(), xs, ys));
-    file.setFrameBuffer(fb);
-    file.writePixels(height);
-  } catch (const std::exception& e) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw ImageIoError(path + ": " + e.what());
-  }
-  commit(tmp, path);
+  });
 }
 
 std::vector<float> readExr(const std::string& path, int* width, int* height, const std::string& channel) {
