@@ -378,6 +378,7 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   const bool same_layout = out->width == rays.width && out->height == rays.height &&
                            out->channels == channels && out->layout_key == rays.pixel_index &&
                            out->layout_count == rays.pixel_count &&
+                           out->range_m.size() == (options.want_range ? npx_total : 0) &&
                            out->normal_world.size() == (options.want_normals ? npx_total : 0) &&
                            out->mesh_id.size() == (options.want_ids ? npx_total : 0);
   if (!same_layout) {
@@ -388,7 +389,7 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
     out->layout_count = rays.pixel_count;
     out->image.assign(npx_total * channels, 0);
     out->valid.assign(npx_total, 0);
-    out->range_m.assign(npx_total, 0.f);
+    out->range_m.assign(options.want_range ? npx_total : 0, 0.f);
     out->normal_world.assign(options.want_normals ? npx_total : 0, Eigen::Vector3f::Zero());
     out->mesh_id.assign(options.want_ids ? npx_total : 0, RenderOutput::kNoHit);
     out->triangle_id.assign(options.want_ids ? npx_total : 0, RenderOutput::kNoHit);
@@ -400,6 +401,7 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   const ShadingOptions& sh = options.shading;
   const SensorOptions& sensor = options.sensor;
   const bool reuse_samples_for_geometry = per_pixel == 1;
+  const bool want_geometry = options.want_range || options.want_normals || options.want_ids;
   const auto isGrey = [](const Eigen::Vector3f& c) { return c(0) == c(1) && c(1) == c(2); };
   bool gray = !sensor.rgb && isGrey(sh.ambient);
   for (const auto& l : sh.point_lights) gray = gray && isGrey(l.intensity);
@@ -441,12 +443,12 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
           auto writeGeometry = [&](size_t pix, const Packet& g, int lane, const Eigen::Vector3f& dir) {
             const std::uint32_t idx = rays.pixel_index[pix];
             if (g.rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) {
-              out->range_m[idx] = 0.f;
+              if (options.want_range) out->range_m[idx] = 0.f;
               if (options.want_normals) out->normal_world[idx].setZero();
               if (options.want_ids) out->mesh_id[idx] = out->triangle_id[idx] = RenderOutput::kNoHit;
               return;
             }
-            out->range_m[idx] = g.rh.ray.tfar[lane];
+            if (options.want_range) out->range_m[idx] = g.rh.ray.tfar[lane];
             const MeshData& md = im.meshes[g.rh.hit.geomID[lane]];
             if (options.want_normals) {
               Eigen::Vector3f n = md.normal[g.rh.hit.primID[lane]];
@@ -470,7 +472,7 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
                     im.shade(rtc, pk.rh.hit.geomID[l], pk.rh.hit.primID[l], pk.rh.hit.u[l], pk.rh.hit.v[l],
                              pk.rh.ray.tfar[l], orgs[l], dirs[l], rays.footprint_rad[lane_sample[l]], sh, gray);
               }
-              if (reuse_samples_for_geometry) writeGeometry(p0 + pk.pixel[l], pk, l, dirs[l]);
+              if (reuse_samples_for_geometry && want_geometry) writeGeometry(p0 + pk.pixel[l], pk, l, dirs[l]);
             }
             lanes = 0;
           };
@@ -492,7 +494,7 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
           }
           if (lanes > 0) flush();
           // Geometry along the pixel-centre rays at each row's time.
-          if (!reuse_samples_for_geometry) {
+          if (!reuse_samples_for_geometry && want_geometry) {
             for (size_t q0 = 0; q0 < np; q0 += kPacket) {
               const int glanes = int(std::min<size_t>(kPacket, np - q0));
               Eigen::Vector3f gdirs[kPacket];

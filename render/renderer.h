@@ -68,6 +68,8 @@ struct RenderOptions {
   ShadingOptions shading;
   SensorOptions sensor;
   MotionOptions motion;
+  bool want_range = true;     ///< fill RenderOutput::range_m (at spp > 1 or with motion blur this
+                              ///< costs one more ray per pixel, along the pixel centre)
   bool want_normals = false;  ///< also fill RenderOutput::normal_world
   bool want_ids = false;      ///< also fill RenderOutput::mesh_id / triangle_id
   void validate() const;
@@ -81,6 +83,7 @@ struct RenderOutput {
   std::vector<std::uint8_t> image;       ///< row-major, channels interleaved
   std::vector<std::uint8_t> valid;       ///< 1 where the pixel has rays (the lens's valid region)
   std::vector<float> range_m;            ///< along the pixel-centre ray; 0 = no hit or invalid
+                                         ///< (empty unless RenderOptions::want_range)
   std::vector<Eigen::Vector3f> normal_world;  ///< geometric normal facing the camera; 0 if none
   std::vector<std::uint32_t> mesh_id, triangle_id;  ///< kNoHit where none
   static constexpr std::uint32_t kNoHit = 0xffffffffu;

@@ -85,6 +85,7 @@ render::RenderOptions renderOptions(const RenderCliOptions& o) {
   r.shading.shadows = o.shadows;
   r.want_normals = !o.normals.empty();
   r.want_ids = !o.ids.empty();
+  r.want_range = !o.depth.empty();
   try {
     r.validate();
   } catch (const std::invalid_argument& e) {
@@ -172,11 +173,16 @@ void runBench(const RenderCliOptions& o) {
   const double trace1 = timeTrace(t1);
   const double r1 = timeFrames(t1);
   const double r4 = timeFrames(t4);
+  ropt.want_range = true;  // the ground-truth range map as well (one more ray per pixel at 4 spp)
+  const double r1_range = timeFrames(t1);
+  const double r4_range = timeFrames(t4);
+  ropt.want_range = false;
   const double trace4 = timeTrace(t4);
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
-  std::printf("frames=%d (medians)  render 1 spp %.1f ms, 4 spp %.1f ms; bare tracing 1 spp %.1f ms, 4 spp %.1f ms\n",
-              o.frames, r1, r4, trace1, trace4);
+  std::printf("frames=%d (medians)  render 1 spp %.1f ms, 4 spp %.1f ms; with the range map %.1f / %.1f ms; "
+              "bare tracing 1 spp %.1f ms, 4 spp %.1f ms\n",
+              o.frames, r1, r4, r1_range, r4_range, trace1, trace4);
   std::printf("peak_rss_mb=%.0f\n", ru.ru_maxrss / 1024.0);
   std::printf("render_1spp_ms=%.1f render_4spp_ms=%.1f trace_1spp_ms=%.1f ratio_1spp=%.2f\n", r1, r4, trace1,
               trace1 > 0 ? r1 / trace1 : 0.0);

@@ -131,7 +131,16 @@ RayTable buildRayTable(const Camera& camera, const RayTableOptions& options) {
   }
   for (auto& w : workers) w.join();
   auto append = [](auto& dst, const auto& src) { dst.insert(dst.end(), src.begin(), src.end()); };
-  for (const RayTable& part : parts) {
+  size_t npx = 0, nsamples = 0;
+  for (const RayTable& part : parts) npx += part.pixelCount(), nsamples += part.direction.size();
+  t.pixel_index.reserve(npx);
+  t.vignetting.reserve(npx);
+  t.center_direction.reserve(npx);
+  t.time_slot.reserve(npx);
+  t.origin.reserve(nsamples);
+  t.direction.reserve(nsamples);
+  t.footprint_rad.reserve(nsamples);
+  for (RayTable& part : parts) {
     append(t.pixel_index, part.pixel_index);
     append(t.vignetting, part.vignetting);
     append(t.center_direction, part.center_direction);
@@ -139,6 +148,7 @@ RayTable buildRayTable(const Camera& camera, const RayTableOptions& options) {
     append(t.origin, part.origin);
     append(t.direction, part.direction);
     append(t.footprint_rad, part.footprint_rad);
+    part = RayTable();  // release as we go
   }
   return t;
 }
