@@ -10,7 +10,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <stdexcept>
 
 #include "render/noise.h"
@@ -57,16 +56,16 @@ struct MeshData {
   const scenes::Material* material = nullptr;
   int mesh_index = 0;
   std::vector<Eigen::Vector3f> normal;  // per triangle, unit, world frame
-  // What the base-colour lookup of a triangle needs, in one place (one cache line instead of the
+  // What a texture lookup on a triangle needs, in one place (one cache line instead of the
   // index -> three UVs chain): its three UVs with KHR_texture_transform applied, and its texel
   // density sqrt(uv area / world area) * sqrt(texture width * height), texels per metre.
   struct TriTexture {
     Eigen::Vector2f uv[3];
     float texels_per_m;
   };
-  std::vector<TriTexture> base_tri;     // empty if the material has no base-colour texture
-  std::vector<float> emissive_uv_per_m;
-  bool grey_factors = false;  // base colour and emissive factors have r = g = b (gray fast path)
+  std::vector<TriTexture> base_tri;      // empty if the material has no base-colour texture
+  std::vector<TriTexture> emissive_tri;  // empty if the material has no emissive texture
+  bool grey_factors = false;             // base colour and emissive factors have r = g = b (gray fast path)
 };
 
 float uvDensity(const std::vector<Eigen::Vector2f>& uv, const Eigen::Matrix3f& T, std::uint32_t a,
@@ -132,7 +131,7 @@ struct Renderer::Impl {
 
   explicit Impl(const scenes::Scene& s) : scene(s) {
     const auto t0 = std::chrono::steady_clock::now();
-    if (!std::getenv("PALSIM_NO_ROBUST")) rtcSetSceneFlags(bvh.scene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneFlags(bvh.scene, RTC_SCENE_FLAG_ROBUST);
     rtcSetSceneBuildQuality(bvh.scene, RTC_BUILD_QUALITY_HIGH);
     for (size_t mi = 0; mi < scene.meshes.size(); ++mi) {
       const scenes::Mesh& mesh = scene.meshes[mi];
@@ -159,30 +158,14 @@ struct Renderer::Impl {
       md.normal.resize(ntri);
       const auto isGrey = [](const auto& c) { return c(0) == c(1) && c(1) == c(2); };
       md.grey_factors = isGrey(md.material->base_color_factor) && isGrey(md.material->emissive_factor);
-      const auto& bt = md.material->base_color;
-      const auto& et = md.material->emissive;
-      const auto* buv = bt.texcoord == 1 ? &mesh.uv1 : &mesh.uv0;
-      const auto* euv = et.texcoord == 1 ? &mesh.uv1 : &mesh.uv0;
-      const bool base_tex = bt.texture >= 0 && buv->size() == mesh.positions.size();
-      const bool emis_tex = et.texture >= 0 && euv->size() == mesh.positions.size();
-      if (base_tex) md.base_tri.resize(ntri);
-      if (emis_tex) md.emissive_uv_per_m.resize(ntri);
+      md.base_tri = triTextures(mesh, md.material->base_color);
+      md.emissive_tri = triTextures(mesh, md.material->emissive);
       for (size_t t = 0; t < ntri; ++t) {
         const std::uint32_t a = mesh.indices[3 * t], b = mesh.indices[3 * t + 1], c = mesh.indices[3 * t + 2];
         const Eigen::Vector3f n =
             (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
         const float area = 0.5f * n.norm();
         md.normal[t] = area > 0 ? Eigen::Vector3f(n / (2 * area)) : Eigen::Vector3f::UnitZ();
-        if (base_tex) {
-          MeshData::TriTexture& tt = md.base_tri[t];
-          const std::uint32_t abc[3] = {a, b, c};
-          for (int k = 0; k < 3; ++k)
-            tt.uv[k] = bt.uv_transform.topLeftCorner<2, 2>() * (*buv)[abc[k]] + bt.uv_transform.topRightCorner<2, 1>();
-          const scenes::Texture& tex = scene.textures[bt.texture];
-          tt.texels_per_m = uvDensity(*buv, bt.uv_transform, a, b, c, area) *
-                            std::sqrt(float(tex.width()) * float(tex.height()));
-        }
-        if (emis_tex) md.emissive_uv_per_m[t] = uvDensity(*euv, et.uv_transform, a, b, c, area);
       }
       stats.triangles += ntri;
     }
@@ -193,27 +176,35 @@ struct Renderer::Impl {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
 
-  // Texture coordinate and level of detail of a hit, from the sample's footprint.
+  // Per-triangle lookup data of a texture reference; empty if the mesh has no such texture.
+  std::vector<MeshData::TriTexture> triTextures(const scenes::Mesh& mesh,
+                                                const scenes::TextureRef& ref) const {
+    const auto& uv = ref.texcoord == 1 ? mesh.uv1 : mesh.uv0;
+    if (ref.texture < 0 || uv.size() != mesh.positions.size()) return {};
+    const scenes::Texture& tex = scene.textures[ref.texture];
+    const float texels = std::sqrt(float(tex.width()) * float(tex.height()));
+    std::vector<MeshData::TriTexture> out(mesh.triangleCount());
+    for (size_t t = 0; t < out.size(); ++t) {
+      const std::uint32_t* abc = mesh.indices.data() + 3 * t;
+      const Eigen::Vector3f& p0 = mesh.positions[abc[0]];
+      const float area = 0.5f * (mesh.positions[abc[1]] - p0).cross(mesh.positions[abc[2]] - p0).norm();
+      for (int k = 0; k < 3; ++k)
+        out[t].uv[k] =
+            ref.uv_transform.topLeftCorner<2, 2>() * uv[abc[k]] + ref.uv_transform.topRightCorner<2, 1>();
+      out[t].texels_per_m = uvDensity(uv, ref.uv_transform, abc[0], abc[1], abc[2], area) * texels;
+    }
+    return out;
+  }
+
+  // Texture coordinate and level of detail of a hit, from the sample's footprint: the cone's width
+  // on the surface in texels (stretched by 1 / cos along one axis; the area-preserving isotropic
+  // width is sqrt(1 / cos) times the cone's).
   struct TexLookup {
     Eigen::Vector2f uv;
     float lod;
   };
-  TexLookup textureLookup(const scenes::TextureRef& ref, const std::vector<Eigen::Vector2f>& uv,
-                          std::uint32_t a, std::uint32_t b, std::uint32_t c, float bu, float bv,
-                          float uv_per_m, float footprint_m, float inv_cos) const {
-    const scenes::Texture& tex = scene.textures[ref.texture];
-    const Eigen::Vector2f st = (1 - bu - bv) * uv[a] + bu * uv[b] + bv * uv[c];
-    const Eigen::Vector2f tuv =
-        ref.uv_transform.topLeftCorner<2, 2>() * st + ref.uv_transform.topRightCorner<2, 1>();
-    // Isotropic footprint in texels: the cone's width on the surface (stretched by 1 / cos along one
-    // axis; the area-preserving isotropic width is sqrt(1 / cos) times the cone's).
-    const float texels =
-        footprint_m * uv_per_m * std::sqrt(float(tex.width()) * float(tex.height()) * inv_cos);
-    return {tuv, texels > 0 ? std::log2(texels) : -16.f};
-  }
-
-  // Base-colour lookup of a hit from its triangle's precomputed UVs and density.
-  static TexLookup baseLookup(const MeshData::TriTexture& tt, float bu, float bv, float footprint_m, float inv_cos) {
+  static TexLookup lookup(const MeshData::TriTexture& tt, float bu, float bv, float footprint_m,
+                          float inv_cos) {
     const float texels = footprint_m * tt.texels_per_m * std::sqrt(inv_cos);
     return {(1 - bu - bv) * tt.uv[0] + bu * tt.uv[1] + bv * tt.uv[2], texels > 0 ? std::log2(texels) : -16.f};
   }
@@ -223,9 +214,7 @@ struct Renderer::Impl {
                         const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float footprint_rad,
                         const ShadingOptions& sh, bool gray) const {
     const MeshData& md = meshes[geom_id];
-    const scenes::Mesh& mesh = *md.mesh;
     const scenes::Material& mat = *md.material;
-    const std::uint32_t* abc = mesh.indices.data() + 3 * prim_id;  // read only for emissive textures
     Eigen::Vector3f n = md.normal[prim_id];
     float cos_i = n.dot(dir);
     if (cos_i > 0) n = -n;  // double-sided: face the viewer
@@ -252,32 +241,29 @@ struct Renderer::Impl {
       if (sh.shadows && occluded(rtc, p_off, to, kInf)) continue;
       irradiance += l.irradiance * ndl;
     }
-    const auto& euv = mat.emissive.texcoord == 1 ? mesh.uv1 : mesh.uv0;
     if (gray && md.grey_factors) {
       // Gray fast path (lights and factors gray): Y(albedo * E) = E Y(albedo), and the luminance
       // pyramid gives Y(texture) without decoding RGB.
       float albedo = mat.base_color_factor.x();
       if (!md.base_tri.empty()) {
-        const TexLookup q = baseLookup(md.base_tri[prim_id], bu, bv, footprint_m, inv_cos);
+        const TexLookup q = lookup(md.base_tri[prim_id], bu, bv, footprint_m, inv_cos);
         albedo *= scene.textures[mat.base_color.texture].sampleLuminance(q.uv, q.lod);
       }
       float emission = mat.emissive_factor.x();
-      if (!md.emissive_uv_per_m.empty()) {
-        const TexLookup q = textureLookup(mat.emissive, euv, abc[0], abc[1], abc[2], bu, bv, md.emissive_uv_per_m[prim_id],
-                                          footprint_m, inv_cos);
+      if (!md.emissive_tri.empty()) {
+        const TexLookup q = lookup(md.emissive_tri[prim_id], bu, bv, footprint_m, inv_cos);
         emission *= scene.textures[mat.emissive.texture].sampleLuminance(q.uv, q.lod);
       }
       return Eigen::Vector3f::Constant(albedo * irradiance.x() + emission);
     }
     Eigen::Vector4f albedo = mat.base_color_factor;
     if (!md.base_tri.empty()) {
-      const TexLookup q = baseLookup(md.base_tri[prim_id], bu, bv, footprint_m, inv_cos);
+      const TexLookup q = lookup(md.base_tri[prim_id], bu, bv, footprint_m, inv_cos);
       albedo = albedo.cwiseProduct(scene.textures[mat.base_color.texture].sample(q.uv, q.lod));
     }
     Eigen::Vector3f emission = mat.emissive_factor;
-    if (!md.emissive_uv_per_m.empty()) {
-      const TexLookup q = textureLookup(mat.emissive, euv, abc[0], abc[1], abc[2], bu, bv, md.emissive_uv_per_m[prim_id],
-                                        footprint_m, inv_cos);
+    if (!md.emissive_tri.empty()) {
+      const TexLookup q = lookup(md.emissive_tri[prim_id], bu, bv, footprint_m, inv_cos);
       emission = emission.cwiseProduct(scene.textures[mat.emissive.texture].sample(q.uv, q.lod).head<3>());
     }
     const Eigen::Vector3f L = albedo.head<3>().cwiseProduct(irradiance) + emission;
@@ -468,11 +454,12 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
             rtcIntersect16(pk.valid, rtc, &ctx, &pk.rh);
             for (int l = 0; l < lanes; ++l) {
               if (pk.rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID) {
-                acc[pk.pixel[l]] +=
-                    im.shade(rtc, pk.rh.hit.geomID[l], pk.rh.hit.primID[l], pk.rh.hit.u[l], pk.rh.hit.v[l],
-                             pk.rh.ray.tfar[l], orgs[l], dirs[l], rays.footprint_rad[lane_sample[l]], sh, gray);
+                acc[pk.pixel[l]] += im.shade(rtc, pk.rh.hit.geomID[l], pk.rh.hit.primID[l], pk.rh.hit.u[l],
+                                             pk.rh.hit.v[l], pk.rh.ray.tfar[l], orgs[l], dirs[l],
+                                             rays.footprint_rad[lane_sample[l]], sh, gray);
               }
-              if (reuse_samples_for_geometry && want_geometry) writeGeometry(p0 + pk.pixel[l], pk, l, dirs[l]);
+              if (reuse_samples_for_geometry && want_geometry)
+                writeGeometry(p0 + pk.pixel[l], pk, l, dirs[l]);
             }
             lanes = 0;
           };
