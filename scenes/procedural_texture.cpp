@@ -64,6 +64,16 @@ bool chord(float r, float d, float* half) {
   return true;
 }
 
+// Row span [xa, xb] of the disc of radius r around (cx, cy) at row py; false if the row misses it.
+auto circleSpan(float cx, float cy, float r) {
+  return [=](float py, float* xa, float* xb) {
+    float h;
+    if (!chord(r, py - cy, &h)) return false;
+    *xa = cx - h, *xb = cx + h;
+    return true;
+  };
+}
+
 inline std::uint8_t toByte(float v) { return static_cast<std::uint8_t>(std::clamp(v, 0.f, 255.f) + 0.5f); }
 
 }  // namespace
@@ -210,12 +220,7 @@ void Canvas::disc(float cx, float cy, float radius, Color c, float alpha) {
   const float outer = radius + 0.5f, inner = std::max(0.f, radius - 0.5f), inner2 = inner * inner;
   paint(
       cy - outer, cy + outer, c, alpha,
-      [=](float py, float* xa, float* xb) {
-        float h;
-        if (!chord(outer, py - cy, &h)) return false;
-        *xa = cx - h, *xb = cx + h;
-        return true;
-      },
+      circleSpan(cx, cy, outer),
       [=](float px, float py) {
         const float dx = px - cx, dy = py - cy, d2 = dx * dx + dy * dy;
         return d2 <= inner2 ? 1.f : clamp01(outer - std::sqrt(d2));
@@ -226,12 +231,7 @@ void Canvas::ring(float cx, float cy, float radius, float thickness, Color c, fl
   const float half = 0.5f * thickness, outer = radius + half + 0.5f;
   paint(
       cy - outer, cy + outer, c, alpha,
-      [=](float py, float* xa, float* xb) {
-        float h;
-        if (!chord(outer, py - cy, &h)) return false;
-        *xa = cx - h, *xb = cx + h;
-        return true;
-      },
+      circleSpan(cx, cy, outer),
       [=](float px, float py) {
         const float dx = px - cx, dy = py - cy;
         return clamp01(half + 0.5f - std::abs(std::sqrt(dx * dx + dy * dy) - radius));
