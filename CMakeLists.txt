@@ -27,9 +27,11 @@ find_package(TinyGLTF REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(TBB REQUIRED)
+find_package(Ceres REQUIRED)
 
 add_subdirectory(scenes)
 add_subdirectory(render)
+add_subdirectory(trajectories)
 add_subdirectory(sim)
 add_subdirectory(tools)
 

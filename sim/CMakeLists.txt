@@ -1,3 +1,4 @@
 add_subdirectory(camera)
+add_subdirectory(imu)
 add_subdirectory(io)
 add_subdirectory(sequence)

@@ -24,3 +24,22 @@ palsim_add_test(scenes_tests SOURCES scenes/gltf_loader_test.cpp scenes/texture_
 # Renderer: geometry exactness against the lens models, determinism.
 palsim_add_test(render_tests SOURCES render/render_geometry_test.cpp
                 DEPS palsim_render palsim_sequence palsim_io)
+
+# Trajectory files and metrics (ATE / RPE known answers); `palsim eval` through the real binary.
+palsim_add_test(metrics_tests SOURCES trajectories/trajectory_io_test.cpp trajectories/metrics_test.cpp
+                DEPS palsim_trajectories)
+palsim_add_test(eval_cli_tests SOURCES cli/eval_cli_test.cpp DEPS palsim_trajectories nlohmann_json::nlohmann_json)
+add_dependencies(eval_cli_tests palsim)
+
+# Sequences: kinematic and photometric consistency, dataset files, determinism, resume, slices, configs.
+palsim_add_test(sequence_tests SOURCES sequence/sequence_test.cpp
+                DEPS palsim_sequence opencv_imgcodecs)
+
+# Trajectories: spline derivatives and continuity, the spline fit, the PALVIO-like generator, specs.
+palsim_add_test(trajectories_tests SOURCES trajectories/spline_test.cpp trajectories/fit_test.cpp
+                trajectories/motion_generator_test.cpp trajectories/trajectory_spec_test.cpp
+                DEPS palsim_trajectories)
+
+# IMU model: noise statistics, each term, determinism, specific force, VINS conversion, Allan fit.
+palsim_add_test(imu_tests SOURCES imu/imu_model_test.cpp imu/random_test.cpp imu/allan_test.cpp
+                DEPS palsim_imu)

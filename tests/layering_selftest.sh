@@ -21,4 +21,8 @@ expect FAIL tools/a.cpp '#include <OpenEXR/ImfRgbaFile.h>'
 expect PASS scenes/a.cpp '#include <tiny_gltf.h>'
 expect FAIL render/a.cpp '#include "tiny_gltf.h"'
 expect FAIL sim/camera/a.cpp '#include "scenes/scene.h"'
+expect PASS trajectories/a.cpp '#include "sim/imu/imu_model.h"'
+expect FAIL trajectories/a.cpp '#include "render/renderer.h"'
+expect FAIL trajectories/a.cpp '#include "sim/sequence/config.h"'
+expect FAIL sim/imu/a.cpp '#include "trajectories/spline.h"'
 echo "layering selftest: ok"

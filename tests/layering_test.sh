@@ -3,6 +3,7 @@
 #  - vio/ includes render/, scenes/, trajectories/ or sim/sequence/
 #  - the foundation (sim/camera, sim/imu, sim/io) includes anything above it
 #  - render/ includes anything from sim/
+#  - trajectories/ includes anything but the foundation (render, scenes, sim/sequence, vio, tools)
 #  - a file outside render/ includes Embree or OpenEXR, or outside scenes/ includes tinygltf.
 # Usage: layering_test.sh REPO_ROOT
 set -u
@@ -26,6 +27,8 @@ check "vio/ must not include render/, scenes/, trajectories/ or sim/sequence/" \
 check "the foundation (sim/camera, sim/imu, sim/io) must not include the modules above it" \
   "${inc}(render|scenes|trajectories|vio|sim/sequence|tools)/" sim/camera sim/imu sim/io
 check "render/ must not include sim/ (it casts the rays it is handed)" "${inc}sim/" render
+check "trajectories/ must not include render/, scenes/, sim/sequence/, vio/ or tools/" \
+  "${inc}(render|scenes|sim/sequence|vio|tools)/" trajectories
 # Files outside render/ (and outside build/, .git/):
 mapfile -t not_render < <(find . \( -path ./build -o -path ./.git -o -path ./render \) -prune -o -type f \
   \( -name '*.h' -o -name '*.hpp' -o -name '*.cpp' -o -name '*.cc' \) -print)

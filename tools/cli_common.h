@@ -11,6 +11,9 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Where the repo's data lives (config/, trajectories/specs/): PALSIM_DATA_DIR or the source tree.
+std::string dataDir();
+
 /// The built-in PAL calibration (the LF-VIO paper's camera) shipped with the repo.
 /// PALSIM_DATA_DIR overrides where the repo's data lives.
 std::string builtinCalibrationPath();

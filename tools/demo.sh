@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Set-up, build, then the main job. For now: the lens table of the built-in PAL calibration and its
-# valid-region mask, then one rendered frame of the built-in room. (Later: generate a PALVIO-like
-# sequence and run the VIO on it.)
+# Set-up, build, then the main job: the lens table of the built-in PAL calibration and its mask, one
+# rendered frame of the built-in room, then a short PALVIO-like sequence and its evaluation.
+# (Later: run the in-tree VIO on it.)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh
@@ -14,3 +14,10 @@ build/bin/palsim camera mask --out build/demo/pal_mask.png
 echo
 echo "== One frame of the built-in PALVIO-like room, 4 spp =="
 build/bin/palsim render --spp 4 --out build/demo/pal_room.png --depth build/demo/pal_room_range.exr
+echo
+echo "== A 3 s PALVIO-like sequence (default config) =="
+rm -rf build/demo/sequence
+build/bin/palsim generate --out build/demo/sequence --duration 3
+echo
+echo "== Its ground truth scored against itself (ATE 0 by construction) =="
+build/bin/palsim eval build/demo/sequence build/demo/sequence/groundtruth.tum

@@ -5,15 +5,17 @@
 #include <exception>
 
 #include "tools/camera_command.h"
+#include "tools/eval_command.h"
+#include "tools/generate_command.h"
 #include "tools/render_command.h"
 #include "tools/cli_common.h"
 
 namespace palsim::cli {
-std::string builtinCalibrationPath() {
+std::string dataDir() {
   const char* data = std::getenv("PALSIM_DATA_DIR");
-  const std::string root = data && *data ? data : PALSIM_SOURCE_DIR;
-  return root + "/config/calib/pal_camodocal.yaml";
+  return data && *data ? data : PALSIM_SOURCE_DIR;
 }
+std::string builtinCalibrationPath() { return dataDir() + "/config/calib/pal_camodocal.yaml"; }
 }  // namespace palsim::cli
 
 int main(int argc, char** argv) {
@@ -23,7 +25,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("palsim ") + PALSIM_VERSION);
   app.require_subcommand(1);
   palsim::cli::addCameraCommand(app);
+  palsim::cli::addEvalCommand(app);
   palsim::cli::addRenderCommands(app);
+  palsim::cli::addGenerateCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

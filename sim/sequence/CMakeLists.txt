@@ -1,4 +1,5 @@
 # Sequence generation: where lens models, renderer, trajectories and IMU meet.
-add_library(palsim_sequence INTERFACE)
-target_include_directories(palsim_sequence INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(palsim_sequence INTERFACE palsim_camera palsim_render)
+palsim_add_library(palsim_sequence
+  SOURCES config.cpp strict_yaml.cpp imu_stream.cpp dataset_writer.cpp generator.cpp
+  PUBLIC_DEPS palsim_camera palsim_render palsim_io palsim_imu palsim_trajectories palsim_scenes yaml-cpp
+  PRIVATE_DEPS)
