@@ -29,7 +29,10 @@ void commit(const std::string& tmp, const std::string& path) {
 
 Imf::Header makeHeader(int width, int height, const std::string& quantity) {
   Imf::Header header(width, height);
-  header.compression() = Imf::ZIP_COMPRESSION;
+  // RLE (lossless): measured on 1280x960 range maps of the built-in room, 16 ms and 2.87 MB per
+  // file against 100 ms and 2.71 MB for ZIP (the float mantissas barely compress), so a sequence's
+  // writer thread keeps up with the renderer.
+  header.compression() = Imf::RLE_COMPRESSION;
   if (!quantity.empty()) header.insert("palsim_quantity", Imf::StringAttribute(quantity));
   return header;
 }
@@ -62,8 +65,11 @@ void writePng(const std::string& path, int width, int height, int channels, cons
   cv::Mat img(height, width, channels == 1 ? CV_8UC1 : CV_8UC3, const_cast<std::uint8_t*>(pixels.data()));
   cv::Mat bgr;
   if (channels == 3) cv::cvtColor(img, bgr, cv::COLOR_RGB2BGR);
+  // zlib's run-length strategy: 20 ms and 0.54 MB for a 1280x960 PAL frame against 29 ms and 0.57 MB
+  // for the default strategy (measured; the images carry sensor noise, long matches are rare).
+  const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 3, cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_RLE};
   std::vector<uchar> bytes;
-  if (!cv::imencode(".png", channels == 3 ? bgr : img, bytes, {cv::IMWRITE_PNG_COMPRESSION, 3}))
+  if (!cv::imencode(".png", channels == 3 ? bgr : img, bytes, params))
     throw ImageIoError(path + ": PNG encoding failed");
   const std::string tmp = path + ".tmp";
   {

@@ -3,6 +3,7 @@
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
@@ -169,7 +170,12 @@ struct Renderer::Impl {
       }
       stats.triangles += ntri;
     }
-    rtcCommitScene(bvh.scene);
+    // The build runs in a one-thread TBB arena: Embree's maintainers state that its high-quality
+    // (spatial-split) builder is not deterministic on several threads (embree issue #20), and
+    // byte-identical output is worth ~30 ms once per scene. (A device with "threads=1" would cap
+    // TBB for the whole process, tracing included.)
+    tbb::task_arena single_thread(1);
+    single_thread.execute([&] { rtcCommitScene(bvh.scene); });
     if (rtcGetDeviceError(device.device) != RTC_ERROR_NONE)
       throw std::runtime_error("embree: scene build failed");
     stats.bvh_build_ms =
@@ -413,18 +419,23 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
     return std::uint8_t(code);
   };
 
+  // Work in fixed chunks of kChunkPixels pixels (one 8x8 tile): the packets are then the same in
+  // every run, whatever ranges the partitioner hands out. That matters: a ray through an edge shared
+  // by two triangles may report either one depending on its packet's traversal order, so packets
+  // made from scheduling-dependent ranges would change a few pixels from run to run.
   constexpr size_t kChunkPixels = 64;
+  const size_t chunks = (rays.pixel_count + kChunkPixels - 1) / kChunkPixels;
   tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, rays.pixel_count, kChunkPixels),
+      tbb::blocked_range<size_t>(0, chunks),
       [&](const tbb::blocked_range<size_t>& r) {
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
         ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // camera rays in 8x8 tiles
         std::array<Eigen::Vector3f, kChunkPixels> acc;
         Packet pk;
-        // The partitioner may hand out ranges longer than the grain: work in chunks of kChunkPixels.
-        for (size_t p0 = r.begin(); p0 < r.end(); p0 += kChunkPixels) {
-          const size_t np = std::min(kChunkPixels, r.end() - p0);
+        for (size_t chunk = r.begin(); chunk < r.end(); ++chunk) {
+          const size_t p0 = chunk * kChunkPixels;
+          const size_t np = std::min(kChunkPixels, rays.pixel_count - p0);
           for (size_t i = 0; i < np; ++i) acc[i].setZero();
           auto writeGeometry = [&](size_t pix, const Packet& g, int lane, const Eigen::Vector3f& dir) {
             const std::uint32_t idx = rays.pixel_index[pix];

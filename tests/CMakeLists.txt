@@ -23,7 +23,7 @@ palsim_add_test(scenes_tests SOURCES scenes/gltf_loader_test.cpp scenes/texture_
 
 # Renderer: geometry exactness against the lens models, determinism.
 palsim_add_test(render_tests SOURCES render/render_geometry_test.cpp
-                DEPS palsim_render palsim_sequence palsim_io)
+                DEPS palsim_render palsim_sequence palsim_io TBB::tbb)
 
 # Trajectory files and metrics (ATE / RPE known answers); `palsim eval` through the real binary.
 palsim_add_test(metrics_tests SOURCES trajectories/trajectory_io_test.cpp trajectories/metrics_test.cpp
@@ -43,3 +43,5 @@ palsim_add_test(trajectories_tests SOURCES trajectories/spline_test.cpp trajecto
 # IMU model: noise statistics, each term, determinism, specific force, VINS conversion, Allan fit.
 palsim_add_test(imu_tests SOURCES imu/imu_model_test.cpp imu/random_test.cpp imu/allan_test.cpp
                 DEPS palsim_imu)
+palsim_add_test(generate_cli_tests SOURCES cli/generate_cli_test.cpp)
+add_dependencies(generate_cli_tests palsim)

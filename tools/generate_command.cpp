@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <unistd.h>
 #include <memory>
 #include <string>
 
@@ -39,16 +41,11 @@ std::pair<std::int64_t, std::int64_t> parseFrames(const std::string& s) {
   }
 }
 
-void runGenerate(const GenerateCliOptions& o) {
-  const std::string config_path =
-      o.config.empty() ? dataDir() + "/config/sequences/palvio_default.yaml" : o.config;
-  sequence::ConfigOverrides ov;
-  if (!o.trajectory.empty()) ov.trajectory_file = o.trajectory;
-  if (o.duration_given) ov.duration_s = o.duration_s;
-  if (o.seed_given) ov.seed = o.seed;
-  sequence::SequenceConfig config = sequence::loadSequenceConfig(config_path, dataDir(), ov);
-  config.program_version = std::string("palsim ") + PALSIM_VERSION;
+sequence::SequenceConfig loadConfig(const GenerateCliOptions& o);
 
+void runGenerate(const GenerateCliOptions& o) {
+  const sequence::SequenceConfig config = loadConfig(o);
+  const std::string config_path = o.config.empty() ? "the default config" : o.config;
   sequence::GenerateOptions g;
   g.out_dir = o.out;
   g.data_dir = dataDir();
@@ -83,6 +80,51 @@ void runGenerate(const GenerateCliOptions& o) {
     std::printf("slice done; the sequence is not complete yet (render the other slices, then --merge)\n");
 }
 
+sequence::SequenceConfig loadConfig(const GenerateCliOptions& o) {
+  const std::string config_path =
+      o.config.empty() ? dataDir() + "/config/sequences/palvio_default.yaml" : o.config;
+  sequence::ConfigOverrides ov;
+  if (!o.trajectory.empty()) ov.trajectory_file = o.trajectory;
+  if (o.duration_given) ov.duration_s = o.duration_s;
+  if (o.seed_given) ov.seed = o.seed;
+  sequence::SequenceConfig config = sequence::loadSequenceConfig(config_path, dataDir(), ov);
+  config.program_version = std::string("palsim ") + PALSIM_VERSION;
+  return config;
+}
+
+// The generation cost against rendering alone, measured in one run on the same frames: first every
+// frame rendered and discarded, then the real generation (render + encode + write, pipelined).
+void runBenchGenerate(const GenerateCliOptions& o) {
+  const sequence::SequenceConfig config = loadConfig(o);
+  const std::filesystem::path tmp = o.out.empty()
+                                        ? std::filesystem::temp_directory_path() / ("palsim_bench_generate_" + std::to_string(::getpid()))
+                                        : std::filesystem::path(o.out);
+  if (std::filesystem::exists(tmp) && !std::filesystem::is_empty(tmp))
+    throw InputError("--out " + tmp.string() + ": must be empty or new (the benchmark writes a sequence there)");
+  sequence::GenerateOptions g;
+  g.data_dir = dataDir();
+  g.out_dir = (tmp / "render_only").string();
+  g.discard_frames = true;
+  const sequence::GenerateSummary r = sequence::generateSequence(config, g);
+  std::printf("render alone: %lld frames in %.2f s wall (%.1f ms/frame; renderer %.2f s)\n", (long long)r.frames_rendered,
+              r.wall_s, 1e3 * r.wall_s / double(std::max<std::int64_t>(r.frames_rendered, 1)), r.render_s);
+  std::fflush(stdout);
+  g.out_dir = (tmp / "sequence").string();
+  g.discard_frames = false;
+  const sequence::GenerateSummary s = sequence::generateSequence(config, g);
+  std::printf("generation:   %lld frames in %.2f s wall (%.1f ms/frame); renderer %.2f s, writer: range maps %.2f s, "
+              "PNG %.2f s\n",
+              (long long)s.frames_rendered, s.wall_s, 1e3 * s.wall_s / double(std::max<std::int64_t>(s.frames_rendered, 1)),
+              s.render_s, s.write_range_s, s.write_png_s);
+  std::uintmax_t bytes = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(g.out_dir))
+    if (e.is_regular_file()) bytes += e.file_size();
+  std::printf("sequence: %.3f s of data, %.1f MB on disk\n", s.duration_s, double(bytes) / 1e6);
+  if (o.out.empty()) std::filesystem::remove_all(tmp);
+  std::printf("generate_wall_s=%.2f render_alone_s=%.2f ratio=%.3f realtime_factor=%.2f\n", s.wall_s, r.wall_s,
+              r.wall_s > 0 ? s.wall_s / r.wall_s : 0.0, s.duration_s > 0 ? s.wall_s / s.duration_s : 0.0);
+}
+
 }  // namespace
 
 void addGenerateCommand(CLI::App& app) {
@@ -101,6 +143,15 @@ void addGenerateCommand(CLI::App& app) {
   c->add_flag("--imu-only", o->imu_only, "IMU, ground truth and calibration only (no rendering)");
   c->add_flag("--quiet,-q", o->quiet, "No progress bar");
   c->callback([o] { runGenerate(*o); });
+
+  // `palsim bench generate`: under the `bench` command that addRenderCommands created.
+  CLI::App* bench = app.get_subcommand("bench");
+  auto b = std::make_shared<GenerateCliOptions>();
+  auto* bg = bench->add_subcommand("generate", "Generation time vs rendering alone on the same frames (pipeline overhead)");
+  bg->add_option("CONFIG", b->config, "Sequence config (default: config/sequences/palvio_default.yaml)");
+  bg->add_option("--duration", b->duration_s, "Trajectory duration [s]")->each([b](const std::string&) { b->duration_given = true; });
+  bg->add_option("--out,-o", b->out, "Keep the generated sequence here (default: a temporary folder, removed)");
+  bg->callback([b] { runBenchGenerate(*b); });
 }
 
 }  // namespace palsim::cli

@@ -277,7 +277,7 @@ GenerateSummary generateSequence(const SequenceConfig& config, const GenerateOpt
   }
   std::vector<std::int64_t> todo;
   for (std::int64_t k = first; k < last && !o.merge && !o.imu_only; ++k) {
-    if (frameComplete(framePaths(dir, stamps[k]), config.camera.write_depth)) {
+    if (!o.discard_frames && frameComplete(framePaths(dir, stamps[k]), config.camera.write_depth)) {
       ++summary.frames_skipped;
     } else {
       todo.push_back(k);
@@ -317,9 +317,15 @@ GenerateSummary generateSequence(const SequenceConfig& config, const GenerateOpt
         try {
           const FramePaths p = framePaths(dir, job.t_ns);
           const render::RenderOutput& out = *job.out;
-          if (config.camera.write_depth)
-            render::writeExr(p.exr, out.width, out.height, out.range_m, "Y", "range_along_ray_m");
-          render::writePng(p.png, out.width, out.height, out.channels, out.image);  // last: marks the frame done
+          if (!o.discard_frames) {
+            const Clock::time_point a = Clock::now();
+            if (config.camera.write_depth)
+              render::writeExr(p.exr, out.width, out.height, out.range_m, "Y", "range_along_ray_m");
+            const Clock::time_point b = Clock::now();
+            render::writePng(p.png, out.width, out.height, out.channels, out.image);  // last: marks the frame done
+            summary.write_range_s += std::chrono::duration<double>(b - a).count();
+            summary.write_png_s += secondsSince(b);
+          }
         } catch (...) {
           writer_error = std::current_exception();
           queue.fail();
@@ -354,6 +360,10 @@ GenerateSummary generateSequence(const SequenceConfig& config, const GenerateOpt
   std::vector<std::int64_t> missing;
   for (std::size_t k = 0; k < stamps.size(); ++k)
     if (!frameComplete(framePaths(dir, stamps[k]), config.camera.write_depth)) missing.push_back(std::int64_t(k));
+  if (o.discard_frames) {
+    summary.wall_s = secondsSince(t_start);
+    return summary;
+  }
   if (!missing.empty()) {
     if (o.merge) {
       std::string ranges;

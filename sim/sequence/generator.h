@@ -36,6 +36,9 @@ struct GenerateOptions {
   bool merge = false;
   bool imu_only = false;  ///< IMU, ground truth and calibration only: no scene, no rendering
   int queue_depth = 3;    ///< frames in flight between the renderer and the writer thread
+  /// Benchmark only: render every frame of the range but write no image files (the IMU, ground truth
+  /// and calibration are still written; the sequence is never complete). Gives the render-alone time.
+  bool discard_frames = false;
   std::function<void(const GenerateProgress&)> progress;  ///< called after each written frame
   std::function<void(const std::string&)> log;            ///< warnings and notes (may be empty)
 };
@@ -48,6 +51,7 @@ struct GenerateSummary {
   double duration_s = 0;   ///< trajectory length
   double wall_s = 0;       ///< this run, end to end
   double render_s = 0;     ///< sum of the renderer's frame times alone
+  double write_range_s = 0, write_png_s = 0;  ///< writer thread: range-map EXR and PNG encoding + writing
   double bvh_build_ms = 0;
   bool complete = false;   ///< manifest written
 };

@@ -1,6 +1,7 @@
 // End-to-end tests of `palsim camera ...` through the real binary (PALSIM_BIN).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
+
+#include "tests/cli/cli_run.h"
 
 #include <array>
 #include <cstdio>
@@ -12,32 +13,10 @@
 
 namespace {
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr
-};
+using RunResult = palsim::testing::CliRun;
 
-std::string bin() {
-  const char* b = std::getenv("PALSIM_BIN");
-  return b ? b : "palsim";
-}
-
-// Runs `palsim ARGS` with the given stdin; captures stdout+stderr (stderr only if merge).
 RunResult run(const std::string& args, const std::string& input = "", bool merge_stderr = true) {
-  const auto dir = std::filesystem::temp_directory_path() / ("palsim_cli_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  const auto in = dir / "stdin.txt";
-  std::ofstream(in) << input;
-  const std::string cmd = bin() + " " + args + " < " + in.string() + (merge_stderr ? " 2>&1" : " 2>/dev/null");
-  RunResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return palsim::testing::runPalsim(args, input, merge_stderr);
 }
 
 TEST(CameraCli, HelpListsTheSubcommands) {

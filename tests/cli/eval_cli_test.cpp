@@ -1,7 +1,7 @@
 // End-to-end tests of `palsim eval` through the real binary (PALSIM_BIN).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
+
+#include "tests/cli/cli_run.h"
 
 #include <Eigen/Geometry>
 #include <array>
@@ -21,33 +21,10 @@ namespace {
 namespace fs = std::filesystem;
 namespace tj = palsim::trajectories;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;  // stdout, and stderr when merged
-};
+using palsim::testing::CliRun;
+using palsim::testing::lastLine;
 
-CliRun palsim(const std::string& args, bool merge_stderr = true) {
-  const char* bin = std::getenv("PALSIM_BIN");
-  const std::string cmd =
-      std::string(bin ? bin : "palsim") + " " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null");
-  CliRun r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buf;
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string lastLine(const std::string& text) {
-  std::istringstream in(text);
-  std::string line, last;
-  while (std::getline(in, line))
-    if (!line.empty()) last = line;
-  return last;
-}
+CliRun palsim(const std::string& args, bool merge_stderr = true) { return palsim::testing::runPalsim(args, "", merge_stderr); }
 
 // The three numbers of "ATE_m=<v> RPEt_pct=<v> RPEr_deg_per_m=<v>"; NaN when absent.
 std::array<double, 3> summary(const std::string& out) {

@@ -9,9 +9,11 @@
 #include <iterator>
 #include <mutex>
 #include <set>
+#include <tbb/task_arena.h>
 
 #include "render/image_io.h"
 #include "render/renderer.h"
+#include "scenes/palvio_room.h"
 #include "sim/camera/lens_info.h"
 #include "sim/camera/ray_table.h"
 #include "sim/io/calibration_io.h"
@@ -521,6 +523,40 @@ TEST(RenderShading, MipMappingRemovesCheckerAliasing) {
   EXPECT_NEAR(mean_f, expected, 2.0);  // the mean of the checker in linear colour (8-bit mips: < 1 DN)
   EXPECT_LT(sd_f, 3.0);                // even gray: level blending and 8-bit rounding only
   EXPECT_GT(sd_a, 30.0);               // without mips the same pixels alias into black/white noise
+}
+
+}  // namespace
+}  // namespace palsim
+
+namespace palsim {
+namespace {
+
+// The same frame on 1, 2 and 3 worker threads is byte-identical: the packets (and so which triangle
+// a ray through a shared edge reports) must not depend on how TBB splits the work.
+TEST(RenderGeometry, OutputDoesNotDependOnTheThreadCount) {
+  scenes::RoomOptions ro;
+  ro.texture_size = 256;
+  const scenes::Scene room = scenes::makePalvioRoom(ro);
+  render::Renderer renderer(room);
+  const io::Calibration calib = io::readCalibration(PALSIM_SOURCE_DIR "/config/calib/pal_camodocal.yaml");
+  const camera::RayTable table = camera::buildRayTable(calib.camera, {});
+  render::RenderOptions opt;
+  opt.want_ids = true;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(0.3, -0.7, 1.4);
+  T.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  std::vector<render::RenderOutput> outs(3);
+  for (int threads = 1; threads <= 3; ++threads) {
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      renderer.render(sequence::viewOf(table), [&](std::int64_t) { return T; }, 0, opt, &outs[threads - 1]);
+    });
+  }
+  for (int i = 1; i < 3; ++i) {
+    EXPECT_TRUE(outs[i].image == outs[0].image) << i + 1 << " threads";
+    EXPECT_TRUE(outs[i].range_m == outs[0].range_m) << i + 1 << " threads";
+    EXPECT_TRUE(outs[i].triangle_id == outs[0].triangle_id) << i + 1 << " threads";
+  }
 }
 
 }  // namespace
