@@ -28,6 +28,21 @@ find_package(embree 3 REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Ceres REQUIRED)
+# ROS1 bag writing without a ROS install tree (Debian's librosbag-storage-dev). Its pkg-config file
+# requires pluginlib, which ships none, so the library itself is found directly.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ROS_SERIALIZATION REQUIRED IMPORTED_TARGET roscpp_serialization rostime cpp_common roslz4 console_bridge)
+find_library(ROSBAG_STORAGE_LIBRARY rosbag_storage REQUIRED)
+find_package(Boost REQUIRED COMPONENTS filesystem)
+# rosbag/bag.h includes pluginlib, which uses ROS 2 pieces (class_loader, rcpputils, rcutils,
+# ament_index_cpp); Debian
+# nests those headers one level deeper (/usr/include/<pkg>/<pkg>/...).
+add_library(palsim_rosbag INTERFACE)
+foreach(_pkg pluginlib class_loader rcpputils rcutils ament_index_cpp)
+  find_path(_dir_${_pkg} ${_pkg} PATHS /usr/include/${_pkg} NO_DEFAULT_PATH REQUIRED)
+  target_include_directories(palsim_rosbag SYSTEM INTERFACE ${_dir_${_pkg}})
+endforeach()
+target_link_libraries(palsim_rosbag INTERFACE ${ROSBAG_STORAGE_LIBRARY} PkgConfig::ROS_SERIALIZATION Boost::filesystem)
 
 add_subdirectory(scenes)
 add_subdirectory(render)

@@ -1,4 +1,5 @@
 add_subdirectory(camera)
 add_subdirectory(imu)
 add_subdirectory(io)
+add_subdirectory(rosbag)
 add_subdirectory(sequence)

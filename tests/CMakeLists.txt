@@ -33,7 +33,7 @@ add_dependencies(eval_cli_tests palsim)
 
 # Sequences: kinematic and photometric consistency, dataset files, determinism, resume, slices, configs.
 palsim_add_test(sequence_tests SOURCES sequence/sequence_test.cpp
-                DEPS palsim_sequence opencv_imgcodecs)
+                DEPS palsim_sequence opencv_core opencv_imgcodecs)
 
 # Trajectories: spline derivatives and continuity, the spline fit, the PALVIO-like generator, specs.
 palsim_add_test(trajectories_tests SOURCES trajectories/spline_test.cpp trajectories/fit_test.cpp
@@ -45,3 +45,8 @@ palsim_add_test(imu_tests SOURCES imu/imu_model_test.cpp imu/random_test.cpp imu
                 DEPS palsim_imu)
 palsim_add_test(generate_cli_tests SOURCES cli/generate_cli_test.cpp)
 add_dependencies(generate_cli_tests palsim)
+
+# ROS1 bag and LF-VIO config of a sequence, read back with the rosbag API and OpenCV FileStorage.
+palsim_add_test(bag_tests SOURCES sequence/bag_test.cpp DEPS palsim_rosbag_io palsim_rosbag opencv_core opencv_imgcodecs)
+set_target_properties(bag_tests PROPERTIES CXX_STANDARD 17)  # ROS1 message headers are not C++20
+add_dependencies(bag_tests palsim)

@@ -25,7 +25,7 @@ struct GenerateCliOptions {
   double duration_s = 0;
   std::uint64_t seed = 0;
   bool seed_given = false, duration_given = false;
-  bool resume = false, merge = false, imu_only = false, quiet = false;
+  bool resume = false, merge = false, imu_only = false, quiet = false, bag = false;
 };
 
 std::pair<std::int64_t, std::int64_t> parseFrames(const std::string& s) {
@@ -74,6 +74,8 @@ void runGenerate(const GenerateCliOptions& o) {
                 s.wall_s / (s.duration_s * double(s.frames_rendered) / double(std::max<std::int64_t>(s.frames_total, 1))));
   else
     std::printf("wall %.2f s\n", s.wall_s);
+  if (s.bag_s > 0)
+    std::printf("bag %s/%s.bag written in %.1f s\n", o.out.c_str(), config.bag.name.c_str(), s.bag_s);
   if (s.complete)
     std::printf("complete: %s/manifest.yaml\n", o.out.c_str());
   else
@@ -87,6 +89,7 @@ sequence::SequenceConfig loadConfig(const GenerateCliOptions& o) {
   if (!o.trajectory.empty()) ov.trajectory_file = o.trajectory;
   if (o.duration_given) ov.duration_s = o.duration_s;
   if (o.seed_given) ov.seed = o.seed;
+  ov.bag = o.bag;
   sequence::SequenceConfig config = sequence::loadSequenceConfig(config_path, dataDir(), ov);
   config.program_version = std::string("palsim ") + PALSIM_VERSION;
   return config;
@@ -141,6 +144,7 @@ void addGenerateCommand(CLI::App& app) {
   c->add_option("--duration", o->duration_s, "Trajectory duration [s]")->each([o](const std::string&) { o->duration_given = true; });
   c->add_option("--seed", o->seed, "Master seed (trajectory, IMU noise, sensor noise)")->each([o](const std::string&) { o->seed_given = true; });
   c->add_flag("--imu-only", o->imu_only, "IMU, ground truth and calibration only (no rendering)");
+  c->add_flag("--bag", o->bag, "Also write DIR/<name>.bag (ROS1: images, IMU, ground truth; PALVIO's topics)");
   c->add_flag("--quiet,-q", o->quiet, "No progress bar");
   c->callback([o] { runGenerate(*o); });
 

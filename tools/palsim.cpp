@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <exception>
 
+#include "tools/bag_command.h"
 #include "tools/camera_command.h"
 #include "tools/eval_command.h"
 #include "tools/generate_command.h"
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
   palsim::cli::addEvalCommand(app);
   palsim::cli::addRenderCommands(app);
   palsim::cli::addGenerateCommand(app);
+  palsim::cli::addBagCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -19,6 +19,8 @@ PACKAGES=(
   libcli11-dev           # command line
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev       # benchmarks
+  # ROS1 bags of a sequence (sim/sequence/rosbag_io.cpp only): the bag library and message headers
+  librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev
 )
 
 missing=()

@@ -129,6 +129,7 @@ std::string num(double v) {
 
 void PalvioMotionOptions::validate() const {
   if (!within(duration_s, 1.0, 3600.0)) fail("duration_s", "in [1, 3600] s", duration_s);
+  if (!within(start_time_s, 0.0, 1e6)) fail("start_time_s", "in [0, 1e6] s", start_time_s);
   for (auto [name, v] : {std::pair<const char*, double>{"x_min_m", x_min_m},
                          {"x_max_m", x_max_m},
                          {"y_min_m", y_min_m},
@@ -194,8 +195,9 @@ Trajectory generatePalvioMotion(const PalvioMotionOptions& o) {
   o.validate();
   constexpr int N = Trajectory::kOrder;
   const auto duration_ns = static_cast<std::int64_t>(std::llround(o.duration_s * 1e9));
-  const KnotGrid grid =
-      knotGridCovering(0, duration_ns, static_cast<std::int64_t>(std::llround(o.knot_spacing_s * 1e9)));
+  const auto start_ns = static_cast<std::int64_t>(std::llround(o.start_time_s * 1e9));
+  const KnotGrid grid = knotGridCovering(start_ns, start_ns + duration_ns,
+                                         static_cast<std::int64_t>(std::llround(o.knot_spacing_s * 1e9)));
   const std::size_t num_knots = static_cast<std::size_t>(grid.num_segments) + N - 1;
   const double dt = static_cast<double>(grid.spacing_ns) * 1e-9;
   std::vector<double> tau(num_knots);  // knot centres [s]

@@ -39,7 +39,10 @@ namespace palsim::trajectories {
 /// Options of generatePalvioMotion. The defaults suit the built-in palvio_room (scenes/palvio_room.h:
 /// floor x in [-4, 4], y in [-5, 5]; furniture up to ~1 m from the walls).
 struct PalvioMotionOptions {
-  double duration_s = 60.0;  ///< [s], in [1, 3600]; the valid range is [0, >= duration]
+  double duration_s = 60.0;  ///< [s], in [1, 3600]; the valid range is [start, >= start + duration]
+  /// Time of the first pose [s], in [0, 1e6]. Not 0 by default: ROS (bags) cannot store time 0, and
+  /// many VIO front ends treat a zero stamp as "none yet".
+  double start_time_s = 1.0;
   std::uint64_t seed = 1;    ///< every random draw comes from this
   double x_min_m = -4.0;     ///< floor area, world frame [m]: x in [x_min, x_max], y in [y_min, y_max]
   double x_max_m = 4.0;

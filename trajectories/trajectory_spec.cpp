@@ -31,6 +31,7 @@ struct DoubleField {
 };
 constexpr DoubleField kPalvioFields[] = {
     {"duration_s", &PalvioMotionOptions::duration_s},
+    {"start_time_s", &PalvioMotionOptions::start_time_s},
     {"x_min_m", &PalvioMotionOptions::x_min_m},
     {"x_max_m", &PalvioMotionOptions::x_max_m},
     {"y_min_m", &PalvioMotionOptions::y_min_m},

@@ -77,6 +77,8 @@ Calibration readOcamCalibTxt(const std::string& path);
 /// carried only through the mask. A Scaramuzza polynomial is written as p0..p4 (shorter ones padded
 /// with zeros, longer ones are a CalibrationError), the inverse polynomial as p0..p19.
 void writeCamodocalYaml(const Calibration& calib, const std::string& path);
+/// The text writeCamodocalYaml writes ("%YAML:1.0" first); `path` only names the file in errors.
+std::string camodocalYamlText(const Calibration& calib, const std::string& path);
 /// Writes one camera (cam_key) with rostopic and T_cam_imu when set. Scaramuzza has no Kalibr
 /// model: CalibrationError. Kalibr files carry no band.
 void writeKalibrYaml(const Calibration& calib, const std::string& path, const std::string& cam_key = "cam0");

@@ -348,6 +348,10 @@ Calibration readCamodocalYaml(const std::string& path) {
 }
 
 void writeCamodocalYaml(const Calibration& calib, const std::string& path) {
+  internal::writeFileAtomically(path, camodocalYamlText(calib, path));
+}
+
+std::string camodocalYamlText(const Calibration& calib, const std::string& path) {
   const camera::Camera& cam = calib.camera;
   const ModelType& type = typeForWriting(path, cam);
   std::vector<double> params = cam.params();
@@ -413,7 +417,7 @@ void writeCamodocalYaml(const Calibration& calib, const std::string& path) {
     out << "min_r: " << internal::formatDouble(m.min_r) << "\n";
     out << "max_r: " << internal::formatDouble(m.max_r) << "\n";
   }
-  internal::writeFileAtomically(path, out.str());
+  return out.str();
 }
 
 }  // namespace palsim::io

@@ -168,6 +168,20 @@ void readCamera(StrictMap m, CameraConfig* c) {
             "write_depth", "seed", "shading", "sensor"});
 }
 
+void readBag(StrictMap m, BagConfig* b) {
+  m.get("enabled", &b->enabled);
+  m.get("name", &b->name);
+  m.get("compression", &b->compression);
+  m.get("image_topic", &b->topics.image);
+  m.get("imu_topic", &b->topics.imu);
+  m.get("groundtruth_topic", &b->topics.groundtruth);
+  if (b->compression != "none" && b->compression != "lz4" && b->compression != "bz2")
+    m.fail("compression", "expected none, lz4 or bz2, got '" + b->compression + "'");
+  for (const std::string* t : {&b->topics.image, &b->topics.imu, &b->topics.groundtruth})
+    if (t->empty() || (*t)[0] != '/') m.fail("image_topic", "topics must start with '/', got '" + *t + "'");
+  m.finish({"enabled", "name", "compression", "image_topic", "imu_topic", "groundtruth_topic"});
+}
+
 template <class F>
 void rethrowAsConfig(const std::string& where, F&& f) {
   try {
@@ -191,6 +205,8 @@ Eigen::Isometry3d RigConfig::defaultBodyCam() {
 void SequenceConfig::validate() const {
   auto bad = [](const std::string& key, const std::string& what) { throw ConfigError(key + ": " + what); };
   if (name.empty() || name.find('/') != std::string::npos) bad("name", "expected a non-empty name without '/'");
+  if (bag.name.empty() || bag.name.find('/') != std::string::npos)
+    bad("bag.name", "expected a non-empty file name without '/'");
   if (scene.room_texture_size < 16 || scene.room_texture_size > 16384)
     bad("scene.room_texture_size", "expected 16..16384, got " + std::to_string(scene.room_texture_size));
   if (!(std::abs(rig.td_s) <= 1.0)) bad("rig.td_s", "expected |td| <= 1 s, got " + shortest(rig.td_s));
@@ -240,6 +256,9 @@ SequenceConfig loadSequenceConfig(const std::string& path, const std::string& da
   readRig(m.map("rig"), &c.rig);
   readImu(m.map("imu"), &c.imu);
   readCamera(m.map("camera"), &c.camera);
+  readBag(m.map("bag"), &c.bag);
+  if (ov.bag) c.bag.enabled = true;
+  if (c.bag.name.empty()) c.bag.name = c.name;
   m.get("program_version", &c.program_version);  // present in a sequence.yaml; informative only
 
   // The trajectory: a spec mapping inline, or a spec file ("builtin:NAME" = trajectories/specs/NAME.yaml).
@@ -269,7 +288,7 @@ SequenceConfig loadSequenceConfig(const std::string& path, const std::string& da
     m.map("scene").fail("path", "scene file '" + c.scene.path + "' not found");
   if (c.calibration.rfind("builtin:", 0) != 0 && !fs::exists(c.calibration))
     m.fail("calibration", "file '" + c.calibration + "' not found");
-  m.finish({"name", "seed", "scene", "calibration", "rig", "trajectory", "imu", "camera", "program_version"});
+  m.finish({"name", "seed", "scene", "calibration", "rig", "trajectory", "imu", "camera", "bag", "program_version"});
 
   // Seeds: explicit ones stay, the others come from the master seed. The trajectory's own seed is
   // replaced only by --seed (a spec file names its seed; the master seed of the config does not
@@ -389,6 +408,14 @@ std::string configToYaml(const SequenceConfig& c) {
   se["rgb"] = c.camera.sensor.rgb;
   cam["sensor"] = se;
   root["camera"] = cam;
+  YAML::Node bag;
+  bag["enabled"] = c.bag.enabled;
+  bag["name"] = c.bag.name;
+  bag["compression"] = c.bag.compression;
+  bag["image_topic"] = c.bag.topics.image;
+  bag["imu_topic"] = c.bag.topics.imu;
+  bag["groundtruth_topic"] = c.bag.topics.groundtruth;
+  root["bag"] = bag;
   out << root;
   return "# palsim sequence: the resolved configuration (every default and seed explicit).\n"
          "# `palsim generate sequence.yaml --out DIR` regenerates this sequence byte for byte.\n" +

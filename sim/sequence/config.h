@@ -70,6 +70,21 @@ struct CameraConfig {
   render::SensorOptions sensor;  ///< its seed field is ignored (camera.seed is used)
 };
 
+/// ROS topic names of the bag and of the LF-VIO config; PALVIO's by default.
+struct RosTopics {
+  std::string image = "/mindvision/mindvision/left/image_mono";
+  std::string imu = "/mavros/imu/data";
+  std::string groundtruth = "/palsim/groundtruth/pose";
+};
+
+/// `bag:` — a ROS1 bag DIR/<name>.bag next to the EuRoC folder (written when the sequence is complete).
+struct BagConfig {
+  bool enabled = false;
+  std::string name;                  ///< file name without .bag; empty = the sequence name
+  std::string compression = "none";  ///< none (rosbag's default), lz4 or bz2
+  RosTopics topics;
+};
+
 struct SequenceConfig {
   std::string name = "palvio_sequence";
   std::uint64_t seed = 1;  ///< master seed: every seed not given explicitly is derived from it
@@ -79,6 +94,7 @@ struct SequenceConfig {
   trajectories::TrajectorySpec trajectory;
   ImuConfig imu;
   CameraConfig camera;
+  BagConfig bag;
   std::string program_version;  ///< written into sequence.yaml; not compared on resume
 
   /// Throws ConfigError naming the key ("camera.rate_hz: expected > 0, got -1").
@@ -90,6 +106,7 @@ struct ConfigOverrides {
   std::optional<std::string> trajectory_file;  ///< replay an EuRoC ground-truth csv or TUM file
   std::optional<double> duration_s;
   std::optional<std::uint64_t> seed;           ///< the master seed (and the trajectory's)
+  bool bag = false;                            ///< --bag: also write the ROS1 bag
 };
 
 /// Reads and resolves a config file (strict; see above). `data_dir` is where built-in resources

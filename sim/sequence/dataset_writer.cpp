@@ -2,6 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "sim/sequence/lfvio_config.h"
+
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
@@ -236,6 +238,10 @@ void writeCalibrationFolder(const std::string& dir, const io::Calibration& calib
             "# [c, d, e, cx, cy, a0..a4] (see cam0_camodocal.yaml, the reference for this lens, and\n"
             "# calib_results.txt in OCamCalib's own convention).\n";
   writeFileAtomic(dir + "/kalibr_camchain_imucam.yaml", text + e.c_str() + "\n");
+
+  // LF-VIO / VINS-Mono: the whole estimator config.
+  if (model != "double_sphere" && model != "eucm")
+    writeFileAtomic(dir + "/lfvio_config.yaml", lfvioConfigYaml(calib_in, config, config.bag.topics));
 
   const imu::ImuNoiseOptions& n = config.imu.noise;
   const bool on = n.enabled;

@@ -34,7 +34,8 @@ std::string imuSensorYaml(const ImuConfig& imu);
 /// intrinsics = the model's parameter vector in its documented order).
 std::string cameraSensorYaml(const io::Calibration& calib, const SequenceConfig& config);
 
-/// calib/: the calibration as camodocal yaml (cam0_camodocal.yaml, LF-VIO / VINS), as Kalibr
+/// calib/: the calibration as camodocal yaml (cam0_camodocal.yaml), a complete LF-VIO / VINS-Mono
+/// estimator config (lfvio_config.yaml, see lfvio_config.h; not for double sphere / EUCM), as Kalibr
 /// camchain-imucam + imu yaml (kalibr_camchain_imucam.yaml, kalibr_imu.yaml) and, for Scaramuzza,
 /// as OCamCalib calib_results.txt. Kalibr has no Scaramuzza model: its camchain then holds the
 /// extrinsic, time shift, topic and resolution with camera_model "scaramuzza" and the camodocal

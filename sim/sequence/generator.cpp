@@ -22,6 +22,7 @@
 #include "sim/sequence/dataset_writer.h"
 #include "sim/sequence/imu_stream.h"
 #include "sim/sequence/ray_view.h"
+#include "sim/rosbag/rosbag_io.h"
 
 namespace palsim::sequence {
 
@@ -32,10 +33,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// The resolved config without its program_version line: what must match to continue a sequence.
+// The resolved config without its program_version and bag sections: what must match to continue a
+// sequence (a bag can be added to a finished sequence with --resume --bag).
 std::string comparable(const SequenceConfig& c) {
   SequenceConfig x = c;
   x.program_version.clear();
+  x.bag = BagConfig{};
   return configToYaml(x);
 }
 
@@ -382,6 +385,28 @@ GenerateSummary generateSequence(const SequenceConfig& config, const GenerateOpt
     if (!o.imu_only) {
       writeFileAtomic((dir / "mav0/cam0/data.csv").string(), cameraCsv(stamps));
       files.push_back("mav0/cam0/data.csv");
+    }
+    if (config.bag.enabled) {
+      std::vector<rosbag_io::Frame> frames;
+      frames.reserve(stamps.size());
+      for (std::int64_t t : stamps) frames.push_back({t, framePaths(dir, t).png});
+      std::vector<rosbag_io::ImuSample> samples(imu.measured.size());
+      std::vector<rosbag_io::Pose> poses(imu.truth.size());
+      for (std::size_t i = 0; i < samples.size(); ++i) {
+        samples[i] = {imu.measured[i].t_ns, imu.measured[i].gyro_radps, imu.measured[i].accel_mps2};
+        poses[i] = {imu.truth[i].t_ns, imu.truth[i].q_world_body, imu.truth[i].p_world_body};
+      }
+      // The messages' covariance diagonals: per-sample white-noise variances sigma^2 / dt.
+      const imu::ImuNoiseOptions& n = config.imu.noise;
+      const double rate = config.imu.rate_hz;
+      const double gyro_var = n.enabled ? n.gyroscope_noise_density * n.gyroscope_noise_density * rate : 0.0;
+      const double accel_var = n.enabled ? n.accelerometer_noise_density * n.accelerometer_noise_density * rate : 0.0;
+      const Clock::time_point a = Clock::now();
+      const rosbag_io::Topics topics{config.bag.topics.image, config.bag.topics.imu, config.bag.topics.groundtruth};
+      rosbag_io::writeSequenceBag((dir / (config.bag.name + ".bag")).string(), topics, config.bag.compression, samples,
+                                  poses, gyro_var, accel_var, frames);
+      summary.bag_s = secondsSince(a);
+      files.push_back(config.bag.name + ".bag");
     }
     writeFileAtomic((dir / "manifest.yaml").string(), manifestYaml(config, summary, stamps, dir, files));
     summary.complete = true;

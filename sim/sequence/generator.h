@@ -53,6 +53,7 @@ struct GenerateSummary {
   double render_s = 0;     ///< sum of the renderer's frame times alone
   double write_range_s = 0, write_png_s = 0;  ///< writer thread: range-map EXR and PNG encoding + writing
   double bvh_build_ms = 0;
+  double bag_s = 0;        ///< writing the ROS1 bag (0 when none)
   bool complete = false;   ///< manifest written
 };
 

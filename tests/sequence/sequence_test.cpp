@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
@@ -339,6 +340,55 @@ TEST_F(GeneratedSequence, ADifferentConfigIsRefusedInAnExistingFolder) {
 TEST_F(GeneratedSequence, SequenceYamlReloadsToTheSameConfig) {
   const sequence::SequenceConfig again = load(root_ / "seq" / "sequence.yaml");
   EXPECT_EQ(sequence::configToYaml(again), sequence::configToYaml(config_));
+}
+
+// The LF-VIO config parses with OpenCV FileStorage, carries the estimator keys, and yields the same
+// lens as the sequence's calibration (rays through both project within 0.01 px in the band).
+TEST_F(GeneratedSequence, LfvioConfigDescribesTheSameLensAndRig) {
+  const fs::path cfg = root_ / "seq/calib/lfvio_config.yaml";
+  cv::FileStorage fsr(cfg.string(), cv::FileStorage::READ);
+  ASSERT_TRUE(fsr.isOpened());
+  EXPECT_EQ(std::string(fsr["model_type"]), "scaramuzza");
+  EXPECT_EQ(std::string(fsr["imu_topic"]), "/mavros/imu/data");
+  EXPECT_EQ(std::string(fsr["image_topic"]), "/mindvision/mindvision/left/image_mono");
+  EXPECT_EQ(double(fsr["td"]), config_.rig.td_s);
+  EXPECT_EQ(double(fsr["g_norm"]), config_.imu.g_mps2);
+  cv::Mat R, t;
+  fsr["extrinsicRotation"] >> R;
+  fsr["extrinsicTranslation"] >> t;
+  ASSERT_EQ(R.rows, 3);
+  ASSERT_EQ(t.rows, 3);
+  for (int r = 0; r < 3; ++r) {
+    EXPECT_EQ(t.at<double>(r), config_.rig.T_body_cam.translation()(r));
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(R.at<double>(r, c), config_.rig.T_body_cam.linear()(r, c));
+  }
+  // VINS noise: ACC_N = sigma sqrt(2 / dt) (see sim/imu/imu_model.h).
+  const double dt = 1.0 / config_.imu.rate_hz;
+  EXPECT_NEAR(double(fsr["acc_n"]), config_.imu.noise.accelerometer_noise_density * std::sqrt(2 / dt), 1e-15);
+  EXPECT_NEAR(double(fsr["gyr_w"]), config_.imu.noise.gyroscope_random_walk / std::sqrt(dt), 1e-15);
+  for (const char* key : {"center_x", "center_y", "min_r", "max_r", "estimate_extrinsic", "estimate_td", "max_cnt"})
+    EXPECT_FALSE(fsr[key].empty()) << key;
+
+  const io::Calibration lf = io::readCamodocalYaml(cfg.string());
+  const io::Calibration ref = io::readCalibration(sequence::calibrationPath(config_, PALSIM_SOURCE_DIR));
+  EXPECT_NEAR(lf.camera.thetaMinRad(), ref.camera.thetaMinRad(), 1e-9);
+  EXPECT_NEAR(lf.camera.thetaMaxRad(), ref.camera.thetaMaxRad(), 1e-9);
+  double worst = 0;
+  int n = 0;
+  for (int i = 0; i <= 200; ++i)
+    for (int k = 0; k < 72; ++k) {
+      const double theta = ref.camera.thetaMinRad() + (ref.camera.thetaMaxRad() - ref.camera.thetaMinRad()) * i / 200.0;
+      const double phi = 2 * M_PI * k / 72;
+      const Eigen::Vector3d ray(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
+      Eigen::Vector2d a, b;
+      if (!ref.camera.project(ray, &a)) continue;
+      ASSERT_TRUE(lf.camera.project(ray, &b));
+      worst = std::max(worst, (a - b).norm());
+      ++n;
+    }
+  std::printf("LF-VIO config vs sequence calibration: %d rays in the band, max %.3g px\n", n, worst);
+  EXPECT_GT(n, 10000);
+  EXPECT_LE(worst, 0.01);
 }
 
 TEST(SequenceConfig, ImuOnlyWritesImuAndGroundTruthWithoutImages) {

@@ -45,8 +45,9 @@ Observed observe(const Trajectory& trajectory) {
 
 void expectConstraints(const Trajectory& trajectory, const PalvioMotionOptions& o, const std::string& what) {
   const Observed m = observe(trajectory);
-  EXPECT_EQ(trajectory.startNs(), 0) << what;
-  EXPECT_GE(trajectory.endNs(), static_cast<std::int64_t>(std::llround(o.duration_s * 1e9))) << what;
+  const auto start_ns = static_cast<std::int64_t>(std::llround(o.start_time_s * 1e9));
+  EXPECT_EQ(trajectory.startNs(), start_ns) << what;
+  EXPECT_GE(trajectory.endNs(), start_ns + static_cast<std::int64_t>(std::llround(o.duration_s * 1e9))) << what;
   // Position and speed hold exactly (convex hull of the knots); 1e-12 is round-off of the blend.
   EXPECT_GE(m.x_min, o.x_min_m + o.wall_margin_m - 1e-12) << what;
   EXPECT_LE(m.x_max, o.x_max_m - o.wall_margin_m + 1e-12) << what;
@@ -105,6 +106,7 @@ TEST(PalvioMotion, MovesLikeTheOptionsAsk) {
   // covers the room, and the duration is honoured when it is not a multiple of the knot spacing.
   PalvioMotionOptions o;
   o.duration_s = 40.0123;
+  o.start_time_s = 0;  // so that the end is the duration
   o.seed = 7;
   const Trajectory trajectory = generatePalvioMotion(o);
   const Observed m = observe(trajectory);
@@ -134,6 +136,7 @@ TEST(PalvioMotion, IsDeterministicAndSeeded) {
 TEST(PalvioMotion, StillStartIsExactlyStillThenMoves) {
   PalvioMotionOptions o;
   o.duration_s = 10.0;
+  o.start_time_s = 0;
   o.start_still_s = 2.0;
   o.seed = 3;
   const Trajectory trajectory = generatePalvioMotion(o);

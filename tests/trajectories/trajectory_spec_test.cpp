@@ -119,12 +119,12 @@ TEST(TrajectorySpec, EveryShippedProfileParsesBuildsAndKeepsItsLimits) {
 TEST(TrajectorySpec, ResolvedYamlHasEveryKeyAndRoundTrips) {
   const TrajectorySpec spec = loadTrajectorySpec((kSpecDir / "palvio_id03.yaml").string());
   const YAML::Node resolved = specToYaml(spec);
-  for (const char* key : {"type", "duration_s", "seed", "x_min_m", "x_max_m", "y_min_m", "y_max_m",
+  for (const char* key : {"type", "duration_s", "seed", "start_time_s", "x_min_m", "x_max_m", "y_min_m", "y_max_m",
                           "wall_margin_m", "z_min_m", "z_max_m", "max_speed_mps", "max_accel_mps2",
                           "yaw_rate_peak_radps", "max_tilt_deg", "knot_spacing_s", "start_still_s"}) {
     EXPECT_TRUE(resolved[key]) << key;
   }
-  EXPECT_EQ(resolved.size(), 16u);
+  EXPECT_EQ(resolved.size(), 17u);
   EXPECT_EQ(resolved["knot_spacing_s"].Scalar(), "0.05");  // shortest form, not 0.050000000000000003
   const TrajectorySpec again = parseTrajectorySpec(YAML::Load(emit(resolved)), "again", "/");
   const auto& a = std::get<PalvioMotionOptions>(spec.kind);
@@ -232,7 +232,7 @@ TEST(TrajectorySpec, OverridesChangeDurationAndSeed) {
   EXPECT_EQ(o.seed, 77u);
   applyOverrides(&spec, std::nullopt, std::nullopt);
   EXPECT_EQ(o.duration_s, 5.0);
-  EXPECT_EQ(buildTrajectory(spec).endNs(), 5'000'000'000);
+  EXPECT_EQ(buildTrajectory(spec).endNs(), 1'000'000'000 + 5'000'000'000);  // start_time_s 1 + 5 s
   // Invalid after overriding: named, the spec unchanged.
   std::string msg = errorOf([&] { applyOverrides(&spec, -1.0, std::nullopt); });
   EXPECT_NE(msg.find("duration_s"), std::string::npos) << msg;
@@ -261,7 +261,7 @@ TEST(TrajectorySpec, ErrorsNameFileLineAndKey) {
   // Unknown key: file, line, key and the allowed keys.
   expectHas(load("type: palvio_motion\nduration_s: 10\nduraton_s: 5\n"),
             {file + ": line 3: ", "unknown key 'duraton_s' for type palvio_motion",
-             "allowed: type, duration_s, seed, x_min_m", "yaw_rate_peak_radps"});
+             "allowed: type, duration_s, seed, start_time_s, x_min_m", "yaw_rate_peak_radps"});
   // Wrong type.
   expectHas(load("type: palvio_motion\nduration_s: abc\n"),
             {file + ": line 2: duration_s: expected a number, got 'abc'"});
