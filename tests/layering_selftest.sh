@@ -25,4 +25,7 @@ expect PASS trajectories/a.cpp '#include "sim/imu/imu_model.h"'
 expect FAIL trajectories/a.cpp '#include "render/renderer.h"'
 expect FAIL trajectories/a.cpp '#include "sim/sequence/config.h"'
 expect FAIL sim/imu/a.cpp '#include "trajectories/spline.h"'
+expect PASS sim/rosbag/a.cpp '#include <rosbag/bag.h>'
+expect FAIL sim/sequence/a.cpp '#include <rosbag/bag.h>'
+expect FAIL sim/rosbag/a.cpp '#include "sim/sequence/config.h"'
 echo "layering selftest: ok"

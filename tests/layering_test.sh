@@ -4,7 +4,8 @@
 #  - the foundation (sim/camera, sim/imu, sim/io) includes anything above it
 #  - render/ includes anything from sim/
 #  - trajectories/ includes anything but the foundation (render, scenes, sim/sequence, vio, tools)
-#  - a file outside render/ includes Embree or OpenEXR, or outside scenes/ includes tinygltf.
+#  - a file outside render/ includes Embree or OpenEXR, or outside scenes/ includes tinygltf
+#  - a file outside sim/rosbag/ (and tests/) includes ROS headers.
 # Usage: layering_test.sh REPO_ROOT
 set -u
 root=${1:?usage: layering_test.sh REPO_ROOT}
@@ -25,7 +26,7 @@ inc='^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]'
 check "vio/ must not include render/, scenes/, trajectories/ or sim/sequence/" \
   "${inc}(render|scenes|trajectories|sim/sequence)/" vio
 check "the foundation (sim/camera, sim/imu, sim/io) must not include the modules above it" \
-  "${inc}(render|scenes|trajectories|vio|sim/sequence|tools)/" sim/camera sim/imu sim/io
+  "${inc}(render|scenes|trajectories|vio|sim/sequence|tools)/" sim/camera sim/imu sim/io sim/rosbag
 check "render/ must not include sim/ (it casts the rays it is handed)" "${inc}sim/" render
 check "trajectories/ must not include render/, scenes/, sim/sequence/, vio/ or tools/" \
   "${inc}(render|scenes|sim/sequence|vio|tools)/" trajectories
@@ -41,6 +42,13 @@ fi
 if ((${#not_scenes[@]})); then
   hits=$(grep -nE "${inc}tiny_gltf" "${not_scenes[@]}" 2>/dev/null)
   [ -n "$hits" ] && { echo "layering violation: only scenes/ may include tinygltf"; echo "$hits" | sed 's/^/  /'; fail=1; }
+fi
+# ROS1 headers only in sim/rosbag/ (and the tests that read bags back).
+mapfile -t not_rosbag < <(find . \( -path ./build -o -path ./.git -o -path ./sim/rosbag -o -path ./tests \) -prune -o -type f \
+  \( -name '*.h' -o -name '*.hpp' -o -name '*.cpp' -o -name '*.cc' \) -print)
+if ((${#not_rosbag[@]})); then
+  hits=$(grep -nE "${inc}(rosbag|sensor_msgs|geometry_msgs|std_msgs|ros)/" "${not_rosbag[@]}" 2>/dev/null)
+  [ -n "$hits" ] && { echo "layering violation: only sim/rosbag/ may include ROS headers"; echo "$hits" | sed 's/^/  /'; fail=1; }
 fi
 if [ $fail -eq 0 ]; then echo "layering: ok"; fi
 exit $fail
