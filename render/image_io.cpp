@@ -7,6 +7,9 @@
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -18,7 +21,20 @@ namespace palsim::render {
 
 namespace {
 
+// Makes the finished temporary file durable, then renames it into place: a crash or power loss can
+// then leave a missing frame, never a renamed but empty one. Its pages are also dropped from the page
+// cache: a sequence writes gigabytes of frames that nobody reads back soon. Measured on the default
+// 60 s sequence (6.1 GB): 444 s with the frames left in the page cache, 395 s with this.
 void commit(const std::string& tmp, const std::string& path) {
+  const int fd = ::open(tmp.c_str(), O_RDONLY);
+  if (fd < 0 || ::fdatasync(fd) != 0) {
+    if (fd >= 0) ::close(fd);
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw ImageIoError(path + ": cannot flush the written file to disk");
+  }
+  ::posix_fadvise(fd, 0, 0, POSIX_FADV_DONTNEED);
+  ::close(fd);
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {

@@ -66,6 +66,8 @@ void runGenerate(const GenerateCliOptions& o) {
   std::printf("duration %.3f s: %lld IMU samples, %lld frames (%lld rendered now, %lld present before)\n", s.duration_s,
               (long long)s.imu_samples, (long long)s.frames_total, (long long)s.frames_rendered,
               (long long)s.frames_skipped);
+  std::printf("trajectory %.2f s, IMU + ground truth %.2f s (%.0f ns/sample), text files %.2f s\n", s.trajectory_s,
+              s.imu_s, 1e9 * s.imu_s / double(std::max<std::int64_t>(s.imu_samples, 1)), s.text_files_s);
   if (s.frames_rendered > 0)
     std::printf("wall %.1f s, rendering alone %.1f s (%.1f ms/frame, BVH %.0f ms): generation/render = %.2f, "
                 "real-time factor %.2f\n",

@@ -207,6 +207,7 @@ GenerateSummary generateSequence(const SequenceConfig& config, const GenerateOpt
   config.validate();
   GenerateSummary summary;
   // Everything that can fail on bad input is read before the output folder is touched.
+  const Clock::time_point t_traj = Clock::now();
   trajectories::Trajectory trajectory = [&] {
     try {
       return trajectories::buildTrajectory(config.trajectory);
@@ -214,6 +215,7 @@ GenerateSummary generateSequence(const SequenceConfig& config, const GenerateOpt
       throw ConfigError(std::string("trajectory: ") + e.what());
     }
   }();
+  summary.trajectory_s = secondsSince(t_traj);
   summary.duration_s = double(trajectory.endNs() - trajectory.startNs()) * 1e-9;
   io::Calibration calib;
   try {
@@ -237,8 +239,11 @@ GenerateSummary generateSequence(const SequenceConfig& config, const GenerateOpt
   writeFileAtomic((dir / "sequence.yaml").string(), configToYaml(config));
 
   // IMU and ground truth: cheap, rewritten identically by every run and slice.
+  const Clock::time_point t_imu = Clock::now();
   const ImuStream imu = simulateImu(trajectory, config.imu);
+  summary.imu_s = secondsSince(t_imu);
   summary.imu_samples = std::int64_t(imu.measured.size());
+  const Clock::time_point t_text = Clock::now();
   fs::create_directories(dir / "mav0/imu0");
   fs::create_directories(dir / "mav0/state_groundtruth_estimate0");
   writeFileAtomic((dir / "mav0/imu0/data.csv").string(), imuCsv(imu.measured));
@@ -247,6 +252,7 @@ GenerateSummary generateSequence(const SequenceConfig& config, const GenerateOpt
   writeFileAtomic((dir / "mav0/state_groundtruth_estimate0/data.csv").string(), groundTruthCsv(imu));
   writeFileAtomic((dir / "groundtruth.tum").string(), groundTruthTum(imu));
   writeCalibrationFolder((dir / "calib").string(), calib, config);
+  summary.text_files_s = secondsSince(t_text);
   std::vector<std::string> files = {"sequence.yaml",
                                     "mav0/imu0/data.csv",
                                     "mav0/imu0/data_noise_free.csv",

@@ -54,6 +54,9 @@ struct GenerateSummary {
   double write_range_s = 0, write_png_s = 0;  ///< writer thread: range-map EXR and PNG encoding + writing
   double bvh_build_ms = 0;
   double bag_s = 0;        ///< writing the ROS1 bag (0 when none)
+  double trajectory_s = 0; ///< building the trajectory (generation or fit)
+  double imu_s = 0;        ///< sampling the IMU and ground truth from it (noise model included)
+  double text_files_s = 0; ///< formatting and writing the IMU, ground-truth and calibration files
   bool complete = false;   ///< manifest written
 };
 
