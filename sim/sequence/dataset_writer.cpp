@@ -77,7 +77,7 @@ std::string matrixYaml(const Eigen::Matrix4d& T, const std::string& indent) {
 
 }  // namespace
 
-std::string imuCsv(const std::vector<imu::ImuMeasurement>& samples) {
+std::string imuCsv(const SampleVector<imu::ImuMeasurement>& samples) {
   std::string s =
       "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
       "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";

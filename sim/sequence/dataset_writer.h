@@ -21,7 +21,7 @@ void writeFileAtomic(const std::string& path, const std::string& content);
 std::string formatDouble(double v);
 
 /// mav0/imu0/data.csv and data_noise_free.csv (EuRoC columns: t_ns, gyro xyz [rad/s], accel xyz [m/s^2]).
-std::string imuCsv(const std::vector<imu::ImuMeasurement>& samples);
+std::string imuCsv(const SampleVector<imu::ImuMeasurement>& samples);
 /// mav0/state_groundtruth_estimate0/data.csv: t_ns, p (m), q (w x y z), v (m/s), b_w (rad/s), b_a (m/s^2).
 std::string groundTruthCsv(const ImuStream& stream);
 /// groundtruth.tum: t [s] (exact to the ns) tx ty tz qx qy qz qw.

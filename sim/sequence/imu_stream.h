@@ -8,15 +8,16 @@
 
 #include "sim/imu/imu_model.h"
 #include "sim/sequence/config.h"
+#include "sim/sequence/huge_page_allocator.h"
 #include "trajectories/spline.h"
 
 namespace palsim::sequence {
 
 struct ImuStream {
-  std::vector<imu::ImuMeasurement> measured;  ///< what the noise model reads (imu0/data.csv)
-  std::vector<imu::ImuMeasurement> ideal;     ///< noise-free (imu0/data_noise_free.csv)
-  std::vector<imu::ImuBiases> biases;         ///< true biases of each measured sample
-  std::vector<trajectories::KinematicState> truth;  ///< T_world_body, v, a, omega at each sample
+  SampleVector<imu::ImuMeasurement> measured;  ///< what the noise model reads (imu0/data.csv)
+  SampleVector<imu::ImuMeasurement> ideal;     ///< noise-free (imu0/data_noise_free.csv)
+  SampleVector<imu::ImuBiases> biases;         ///< true biases of each measured sample
+  SampleVector<trajectories::KinematicState> truth;  ///< T_world_body, v, a, omega at each sample
 };
 
 /// IMU sample times: t_i = start + round(i * 1e9 / rate_hz) for every t_i in [start, end] (ns, IMU clock).
