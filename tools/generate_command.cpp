@@ -41,7 +41,18 @@ std::pair<std::int64_t, std::int64_t> parseFrames(const std::string& s) {
   }
 }
 
-sequence::SequenceConfig loadConfig(const GenerateCliOptions& o);
+sequence::SequenceConfig loadConfig(const GenerateCliOptions& o) {
+  const std::string config_path =
+      o.config.empty() ? dataDir() + "/config/sequences/palvio_default.yaml" : o.config;
+  sequence::ConfigOverrides ov;
+  if (!o.trajectory.empty()) ov.trajectory_file = o.trajectory;
+  if (o.duration_given) ov.duration_s = o.duration_s;
+  if (o.seed_given) ov.seed = o.seed;
+  ov.bag = o.bag;
+  sequence::SequenceConfig config = sequence::loadSequenceConfig(config_path, dataDir(), ov);
+  config.program_version = std::string("palsim ") + PALSIM_VERSION;
+  return config;
+}
 
 void runGenerate(const GenerateCliOptions& o) {
   const sequence::SequenceConfig config = loadConfig(o);
@@ -84,18 +95,6 @@ void runGenerate(const GenerateCliOptions& o) {
     std::printf("slice done; the sequence is not complete yet (render the other slices, then --merge)\n");
 }
 
-sequence::SequenceConfig loadConfig(const GenerateCliOptions& o) {
-  const std::string config_path =
-      o.config.empty() ? dataDir() + "/config/sequences/palvio_default.yaml" : o.config;
-  sequence::ConfigOverrides ov;
-  if (!o.trajectory.empty()) ov.trajectory_file = o.trajectory;
-  if (o.duration_given) ov.duration_s = o.duration_s;
-  if (o.seed_given) ov.seed = o.seed;
-  ov.bag = o.bag;
-  sequence::SequenceConfig config = sequence::loadSequenceConfig(config_path, dataDir(), ov);
-  config.program_version = std::string("palsim ") + PALSIM_VERSION;
-  return config;
-}
 
 // The generation cost against rendering alone, measured in one run on the same frames: first every
 // frame rendered and discarded, then the real generation (render + encode + write, pipelined).

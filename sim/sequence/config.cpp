@@ -2,12 +2,12 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "sim/sequence/dataset_writer.h"
 #include "sim/sequence/strict_yaml.h"
 #include "trajectories/trajectory_io.h"
 
@@ -31,12 +31,6 @@ std::string resolvePath(const std::string& p, const std::string& base_dir) {
   if (p.rfind("builtin:", 0) == 0 || p.empty()) return p;
   const fs::path path(p);
   return (path.is_absolute() ? path : fs::path(base_dir) / path).lexically_normal().string();
-}
-
-std::string shortest(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
 }
 
 void readScene(StrictMap m, SceneConfig* s, const std::string& base_dir) {
@@ -209,14 +203,14 @@ void SequenceConfig::validate() const {
     bad("bag.name", "expected a non-empty file name without '/'");
   if (scene.room_texture_size < 16 || scene.room_texture_size > 16384)
     bad("scene.room_texture_size", "expected 16..16384, got " + std::to_string(scene.room_texture_size));
-  if (!(std::abs(rig.td_s) <= 1.0)) bad("rig.td_s", "expected |td| <= 1 s, got " + shortest(rig.td_s));
-  if (!(imu.rate_hz > 0 && imu.rate_hz <= 100000)) bad("imu.rate_hz", "expected (0, 100000], got " + shortest(imu.rate_hz));
-  if (!(imu.g_mps2 > 0 && imu.g_mps2 < 100)) bad("imu.g_mps2", "expected (0, 100), got " + shortest(imu.g_mps2));
+  if (!(std::abs(rig.td_s) <= 1.0)) bad("rig.td_s", "expected |td| <= 1 s, got " + formatDouble(rig.td_s));
+  if (!(imu.rate_hz > 0 && imu.rate_hz <= 100000)) bad("imu.rate_hz", "expected (0, 100000], got " + formatDouble(imu.rate_hz));
+  if (!(imu.g_mps2 > 0 && imu.g_mps2 < 100)) bad("imu.g_mps2", "expected (0, 100), got " + formatDouble(imu.g_mps2));
   if (!(camera.rate_hz > 0 && camera.rate_hz <= imu.rate_hz))
-    bad("camera.rate_hz", "expected (0, imu.rate_hz], got " + shortest(camera.rate_hz));
+    bad("camera.rate_hz", "expected (0, imu.rate_hz], got " + formatDouble(camera.rate_hz));
   if (camera.spp < 1 || camera.spp > 256) bad("camera.spp", "expected 1..256, got " + std::to_string(camera.spp));
   if (!(camera.exposure_s >= 0 && camera.exposure_s < 1.0 / camera.rate_hz))
-    bad("camera.exposure_s", "expected [0, 1 / camera.rate_hz), got " + shortest(camera.exposure_s));
+    bad("camera.exposure_s", "expected [0, 1 / camera.rate_hz), got " + formatDouble(camera.exposure_s));
   if (camera.blur_samples < 1 || camera.blur_samples > 64)
     bad("camera.blur_samples", "expected 1..64, got " + std::to_string(camera.blur_samples));
   if (camera.line_delay_ns < 0) bad("camera.line_delay_ns", "expected >= 0");
@@ -311,7 +305,7 @@ namespace {
 
 YAML::Node vec(const Eigen::Vector3d& v) {
   YAML::Node n(YAML::NodeType::Sequence);
-  for (int i = 0; i < 3; ++i) n.push_back(shortest(v[i]));
+  for (int i = 0; i < 3; ++i) n.push_back(formatDouble(v[i]));
   n.SetStyle(YAML::EmitterStyle::Flow);
   return n;
 }
@@ -320,7 +314,7 @@ template <int R, int C>
 YAML::Node mat(const Eigen::Matrix<double, R, C>& M) {
   YAML::Node n(YAML::NodeType::Sequence);
   for (int r = 0; r < R; ++r)
-    for (int c = 0; c < C; ++c) n.push_back(shortest(M(r, c)));
+    for (int c = 0; c < C; ++c) n.push_back(formatDouble(M(r, c)));
   n.SetStyle(YAML::EmitterStyle::Flow);
   return n;
 }
@@ -331,7 +325,6 @@ std::string configToYaml(const SequenceConfig& c) {
   YAML::Emitter out;
   out.SetIndent(2);
   YAML::Node root(YAML::NodeType::Map);
-  auto num = [](double v) { return shortest(v); };
   root["name"] = c.name;
   root["program_version"] = c.program_version;
   root["seed"] = c.seed;
@@ -343,40 +336,40 @@ std::string configToYaml(const SequenceConfig& c) {
   root["calibration"] = c.calibration;
   YAML::Node rig;
   rig["T_body_cam"] = mat<4, 4>(c.rig.T_body_cam.matrix());
-  rig["td_s"] = num(c.rig.td_s);
+  rig["td_s"] = formatDouble(c.rig.td_s);
   root["rig"] = rig;
   root["trajectory"] = trajectories::specToYaml(c.trajectory);
   YAML::Node imu;
-  imu["rate_hz"] = num(c.imu.rate_hz);
-  imu["g_mps2"] = num(c.imu.g_mps2);
+  imu["rate_hz"] = formatDouble(c.imu.rate_hz);
+  imu["g_mps2"] = formatDouble(c.imu.g_mps2);
   imu["seed"] = c.imu.seed;
   const imu::ImuNoiseOptions& o = c.imu.noise;
   YAML::Node noise;
   noise["enabled"] = o.enabled;
-  noise["gyroscope_noise_density"] = num(o.gyroscope_noise_density);
-  noise["gyroscope_random_walk"] = num(o.gyroscope_random_walk);
-  noise["accelerometer_noise_density"] = num(o.accelerometer_noise_density);
-  noise["accelerometer_random_walk"] = num(o.accelerometer_random_walk);
+  noise["gyroscope_noise_density"] = formatDouble(o.gyroscope_noise_density);
+  noise["gyroscope_random_walk"] = formatDouble(o.gyroscope_random_walk);
+  noise["accelerometer_noise_density"] = formatDouble(o.accelerometer_noise_density);
+  noise["accelerometer_random_walk"] = formatDouble(o.accelerometer_random_walk);
   noise["gyroscope_bias_initial"] = vec(o.gyroscope_bias_initial);
   noise["accelerometer_bias_initial"] = vec(o.accelerometer_bias_initial);
-  noise["gyroscope_bias_initial_sigma"] = num(o.gyroscope_bias_initial_sigma);
-  noise["accelerometer_bias_initial_sigma"] = num(o.accelerometer_bias_initial_sigma);
+  noise["gyroscope_bias_initial_sigma"] = formatDouble(o.gyroscope_bias_initial_sigma);
+  noise["accelerometer_bias_initial_sigma"] = formatDouble(o.accelerometer_bias_initial_sigma);
   noise["gyroscope_scale_misalignment"] = mat<3, 3>(o.gyroscope_scale_misalignment);
   noise["accelerometer_scale_misalignment"] = mat<3, 3>(o.accelerometer_scale_misalignment);
-  noise["gyroscope_saturation_radps"] = num(o.gyroscope_saturation_radps);
-  noise["accelerometer_saturation_mps2"] = num(o.accelerometer_saturation_mps2);
-  noise["gyroscope_resolution_radps"] = num(o.gyroscope_resolution_radps);
-  noise["accelerometer_resolution_mps2"] = num(o.accelerometer_resolution_mps2);
+  noise["gyroscope_saturation_radps"] = formatDouble(o.gyroscope_saturation_radps);
+  noise["accelerometer_saturation_mps2"] = formatDouble(o.accelerometer_saturation_mps2);
+  noise["gyroscope_resolution_radps"] = formatDouble(o.gyroscope_resolution_radps);
+  noise["accelerometer_resolution_mps2"] = formatDouble(o.accelerometer_resolution_mps2);
   imu["noise"] = noise;
   root["imu"] = imu;
   YAML::Node cam;
-  cam["rate_hz"] = num(c.camera.rate_hz);
+  cam["rate_hz"] = formatDouble(c.camera.rate_hz);
   cam["spp"] = c.camera.spp;
-  cam["exposure_s"] = num(c.camera.exposure_s);
+  cam["exposure_s"] = formatDouble(c.camera.exposure_s);
   cam["blur_samples"] = c.camera.blur_samples;
   cam["line_delay_ns"] = c.camera.line_delay_ns;
-  cam["vignetting_k1"] = num(c.camera.vignetting_k1);
-  cam["vignetting_k2"] = num(c.camera.vignetting_k2);
+  cam["vignetting_k1"] = formatDouble(c.camera.vignetting_k1);
+  cam["vignetting_k2"] = formatDouble(c.camera.vignetting_k2);
   cam["write_depth"] = c.camera.write_depth;
   cam["seed"] = c.camera.seed;
   YAML::Node sh;
@@ -400,11 +393,11 @@ std::string configToYaml(const SequenceConfig& c) {
   sh["directional_lights"] = dl;
   cam["shading"] = sh;
   YAML::Node se;
-  se["exposure"] = num(c.camera.sensor.exposure);
-  se["gain"] = num(c.camera.sensor.gain);
-  se["electrons_per_dn"] = num(c.camera.sensor.electrons_per_dn);
-  se["read_noise_dn"] = num(c.camera.sensor.read_noise_dn);
-  se["gamma"] = num(c.camera.sensor.gamma);
+  se["exposure"] = formatDouble(c.camera.sensor.exposure);
+  se["gain"] = formatDouble(c.camera.sensor.gain);
+  se["electrons_per_dn"] = formatDouble(c.camera.sensor.electrons_per_dn);
+  se["read_noise_dn"] = formatDouble(c.camera.sensor.read_noise_dn);
+  se["gamma"] = formatDouble(c.camera.sensor.gamma);
   se["rgb"] = c.camera.sensor.rgb;
   cam["sensor"] = se;
   root["camera"] = cam;

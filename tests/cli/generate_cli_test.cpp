@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "tests/cli/cli_run.h"
+#include "tests/test_files.h"
 
 namespace {
 
@@ -20,24 +21,9 @@ namespace fs = std::filesystem;
 using palsim::testing::lastLine;
 using palsim::testing::runPalsim;
 
-fs::path tempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("palsim_gencli_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using palsim::testing::snapshot;
 
-std::map<std::string, std::string> snapshot(const fs::path& root) {
-  std::map<std::string, std::string> m;
-  for (const auto& e : fs::recursive_directory_iterator(root))
-    if (e.is_regular_file()) {
-      std::ifstream f(e.path(), std::ios::binary);
-      std::ostringstream ss;
-      ss << f.rdbuf();
-      m[fs::relative(e.path(), root).string()] = ss.str();
-    }
-  return m;
-}
+fs::path tempDir(const std::string& name) { return palsim::testing::freshTempDir("palsim_gencli", name); }
 
 // 3 s at 10 Hz, 1 spp, small textures: 30 frames, a few seconds of rendering.
 const char* kConfig = R"(name: cli_sequence

@@ -20,6 +20,7 @@
 #include "sim/sequence/generator.h"
 #include "sim/sequence/imu_stream.h"
 #include "trajectories/motion_generator.h"
+#include "tests/test_files.h"
 #include "trajectories/trajectory_io.h"
 
 namespace fs = std::filesystem;
@@ -27,19 +28,9 @@ using namespace palsim;
 
 namespace {
 
-std::string readFile(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using palsim::testing::snapshot;
 
-fs::path tempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("palsim_seq_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path tempDir(const std::string& name) { return palsim::testing::freshTempDir("palsim_seq", name); }
 
 // A short, cheap sequence: 1.2 s of fast motion, 10 Hz camera, 1 spp, small room textures.
 const char* kShortConfig = R"(name: test_sequence
@@ -72,14 +63,6 @@ sequence::GenerateOptions options(const fs::path& out) {
   o.out_dir = out.string();
   o.data_dir = PALSIM_SOURCE_DIR;
   return o;
-}
-
-// Every file below root, relative path -> bytes.
-std::map<std::string, std::string> snapshot(const fs::path& root) {
-  std::map<std::string, std::string> m;
-  for (const auto& e : fs::recursive_directory_iterator(root))
-    if (e.is_regular_file()) m[fs::relative(e.path(), root).string()] = readFile(e.path());
-  return m;
 }
 
 }  // namespace
