@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "render/gray_packet.h"
 #include "render/noise.h"
 
 namespace palsim::render {
@@ -129,6 +130,10 @@ struct Renderer::Impl {
   std::vector<Eigen::Vector3f> p_world_cam;
   std::vector<Eigen::Matrix3f> R_geom;
   std::vector<Eigen::Vector3f> p_geom;
+  // The gray packet path (gray_packet.h): its tables, and the frame's lights in its form.
+  detail::GrayTables gray_tables;
+  bool gray_packets_ok = false;  // false if the tables would overflow the kernel's 32-bit indices
+  detail::GrayLights gray_lights;
 
   explicit Impl(const scenes::Scene& s) : scene(s) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -178,8 +183,64 @@ struct Renderer::Impl {
     single_thread.execute([&] { rtcCommitScene(bvh.scene); });
     if (rtcGetDeviceError(device.device) != RTC_ERROR_NONE)
       throw std::runtime_error("embree: scene build failed");
-    stats.bvh_build_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const auto t1 = std::chrono::steady_clock::now();
+    stats.bvh_build_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    buildGrayTables();
+    stats.shading_tables_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+  }
+
+  // The gray packet path's tables: one record per triangle (after a dummy that misses read), the
+  // luminance pyramids of the textures used as base colour, one after the other.
+  void buildGrayTables() {
+    detail::GrayTables& g = gray_tables;
+    g = detail::GrayTables();
+    std::vector<int> slot_of_texture(scene.textures.size(), -2);  // -2: not added yet
+    auto slotOf = [&](int ti) {
+      if (slot_of_texture[ti] == -2) slot_of_texture[ti] = detail::addGrayTexture(scene.textures[ti], &g);
+      return slot_of_texture[ti];
+    };
+    // Room for every pyramid at once (no reallocation of a few hundred MB while filling it).
+    size_t texels = g.luminance.size();
+    std::vector<bool> counted(scene.textures.size(), false);
+    for (const MeshData& md : meshes) {
+      if (!md.mesh || md.base_tri.empty() || counted[md.material->base_color.texture]) continue;
+      counted[md.material->base_color.texture] = true;
+      const scenes::Texture& tex = scene.textures[md.material->base_color.texture];
+      for (int k = 0; k < tex.levelCount(); ++k) texels += size_t(tex.levelWidth(k)) * size_t(tex.levelHeight(k));
+    }
+    g.luminance.reserve(texels);
+    g.tri_offset.assign(meshes.size(), 0);
+    size_t total = 1;
+    for (const MeshData& md : meshes) total += md.normal.size();
+    g.tris.assign(total, detail::GrayTri{});
+    size_t next = 1;
+    for (size_t id = 0; id < meshes.size(); ++id) {
+      const MeshData& md = meshes[id];
+      if (!md.mesh) continue;
+      g.tri_offset[id] = std::uint32_t(std::min<size_t>(next, 0xffffffffu));
+      const scenes::Material& mat = *md.material;
+      int slot = md.base_tri.empty() ? 0 : slotOf(mat.base_color.texture);
+      const bool general = !md.grey_factors || !md.emissive_tri.empty() || slot < 0;
+      slot = std::max(slot, 0);
+      for (size_t t = 0; t < md.normal.size(); ++t, ++next) {
+        detail::GrayTri& r = g.tris[next];
+        for (int k = 0; k < 3; ++k) r.n[k] = md.normal[t](k);
+        r.albedo = mat.base_color_factor.x();
+        r.emission = mat.emissive_factor.x();
+        r.texture = slot;
+        r.general = general ? 1 : 0;
+        if (slot != 0) {
+          const MeshData::TriTexture& tt = md.base_tri[t];
+          for (int k = 0; k < 3; ++k) {
+            r.uv[2 * k] = tt.uv[k].x();
+            r.uv[2 * k + 1] = tt.uv[k].y();
+          }
+          r.texels_per_m = tt.texels_per_m;
+        }
+      }
+    }
+    gray_packets_ok = detail::grayTablesFitTheKernel(g);
   }
 
   // Per-triangle lookup data of a texture reference; empty if the mesh has no such texture.
@@ -215,10 +276,11 @@ struct Renderer::Impl {
     return {(1 - bu - bv) * tt.uv[0] + bu * tt.uv[1] + bv * tt.uv[2], texels > 0 ? std::log2(texels) : -16.f};
   }
 
-  // Radiance (linear RGB) of a hit; `dir` is the world ray direction (unit).
+  // Radiance (linear RGB) of a hit; `dir` is the world ray direction (unit). The general path: the
+  // gray packet path (gray_packet.h) does the same for gray output, 16 hits at a time.
   Eigen::Vector3f shade(RTCScene rtc, unsigned geom_id, unsigned prim_id, float bu, float bv, float t,
                         const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float footprint_rad,
-                        const ShadingOptions& sh, bool gray) const {
+                        const ShadingOptions& sh) const {
     const MeshData& md = meshes[geom_id];
     const scenes::Material& mat = *md.material;
     Eigen::Vector3f n = md.normal[prim_id];
@@ -246,21 +308,6 @@ struct Renderer::Impl {
       if (ndl <= 0) continue;
       if (sh.shadows && occluded(rtc, p_off, to, kInf)) continue;
       irradiance += l.irradiance * ndl;
-    }
-    if (gray && md.grey_factors) {
-      // Gray fast path (lights and factors gray): Y(albedo * E) = E Y(albedo), and the luminance
-      // pyramid gives Y(texture) without decoding RGB.
-      float albedo = mat.base_color_factor.x();
-      if (!md.base_tri.empty()) {
-        const TexLookup q = lookup(md.base_tri[prim_id], bu, bv, footprint_m, inv_cos);
-        albedo *= scene.textures[mat.base_color.texture].sampleLuminance(q.uv, q.lod);
-      }
-      float emission = mat.emissive_factor.x();
-      if (!md.emissive_tri.empty()) {
-        const TexLookup q = lookup(md.emissive_tri[prim_id], bu, bv, footprint_m, inv_cos);
-        emission *= scene.textures[mat.emissive.texture].sampleLuminance(q.uv, q.lod);
-      }
-      return Eigen::Vector3f::Constant(albedo * irradiance.x() + emission);
     }
     Eigen::Vector4f albedo = mat.base_color_factor;
     if (!md.base_tri.empty()) {
@@ -399,6 +446,28 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   for (const auto& l : sh.point_lights) gray = gray && isGrey(l.intensity);
   for (const auto& l : sh.directional_lights) gray = gray && isGrey(l.irradiance);
   const bool noise = sensor.electrons_per_dn > 0 || sensor.read_noise_dn > 0;
+  // Gray output under gray lights without shadows: whole packets are shaded at once.
+  const bool packets = gray && !sh.shadows && im.gray_packets_ok;
+  if (packets) {
+    detail::GrayLights& gl = im.gray_lights;
+    gl.ambient = sh.ambient.x();
+    gl.point_x.clear(), gl.point_y.clear(), gl.point_z.clear(), gl.point_intensity.clear();
+    for (const PointLight& l : sh.point_lights) {
+      gl.point_x.push_back(l.position_world.x());
+      gl.point_y.push_back(l.position_world.y());
+      gl.point_z.push_back(l.position_world.z());
+      gl.point_intensity.push_back(l.intensity.x());
+    }
+    gl.dir_x.clear(), gl.dir_y.clear(), gl.dir_z.clear(), gl.dir_irradiance.clear();
+    for (const DirectionalLight& l : sh.directional_lights) {
+      const Eigen::Vector3f to = -l.direction_world.normalized();
+      gl.dir_x.push_back(to.x());
+      gl.dir_y.push_back(to.y());
+      gl.dir_z.push_back(to.z());
+      gl.dir_irradiance.push_back(l.irradiance.x());
+    }
+  }
+  auto luma = [](const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); };
   // 8-bit encoding with gamma: code = round(255 (d / 255)^(1 / gamma)), found exactly as the number
   // of code thresholds th[k] = 255 ((k - 0.5) / 255)^gamma at or below d: a table gives the code at
   // the start of d's 1/16-DN bin, then the few thresholds inside the bin are stepped over.
@@ -431,12 +500,16 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
         ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // camera rays in 8x8 tiles
-        std::array<Eigen::Vector3f, kChunkPixels> acc;
+        std::array<Eigen::Vector3f, kChunkPixels> acc;  // linear RGB per pixel (general path)
+        std::array<float, kChunkPixels> acc_gray;        // linear gray per pixel (packet path)
         Packet pk;
         for (size_t chunk = r.begin(); chunk < r.end(); ++chunk) {
           const size_t p0 = chunk * kChunkPixels;
           const size_t np = std::min(kChunkPixels, rays.pixel_count - p0);
-          for (size_t i = 0; i < np; ++i) acc[i].setZero();
+          if (packets)
+            acc_gray.fill(0.f);
+          else
+            for (size_t i = 0; i < np; ++i) acc[i].setZero();
           auto writeGeometry = [&](size_t pix, const Packet& g, int lane, const Eigen::Vector3f& dir) {
             const std::uint32_t idx = rays.pixel_index[pix];
             if (g.rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) {
@@ -458,17 +531,27 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
           };
           // Radiance samples, (pixel, sample, blur) in order, filled into packets of 16 lanes.
           Eigen::Vector3f dirs[kPacket], orgs[kPacket];
-          std::uint32_t lane_sample[kPacket];
+          alignas(64) float lane_footprint[kPacket];
           int lanes = 0;
+          auto shadeLane = [&](int l) {
+            return im.shade(rtc, pk.rh.hit.geomID[l], pk.rh.hit.primID[l], pk.rh.hit.u[l], pk.rh.hit.v[l],
+                            pk.rh.ray.tfar[l], orgs[l], dirs[l], lane_footprint[l], sh);
+          };
           auto flush = [&] {
             clearLanes(pk, lanes);
             rtcIntersect16(pk.valid, rtc, &ctx, &pk.rh);
-            for (int l = 0; l < lanes; ++l) {
-              if (pk.rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID) {
-                acc[pk.pixel[l]] += im.shade(rtc, pk.rh.hit.geomID[l], pk.rh.hit.primID[l], pk.rh.hit.u[l],
-                                             pk.rh.hit.v[l], pk.rh.ray.tfar[l], orgs[l], dirs[l],
-                                             rays.footprint_rad[lane_sample[l]], sh, gray);
+            if (packets) {
+              alignas(64) float radiance[kPacket];
+              std::uint32_t general = 0;
+              detail::shadeGrayPacket(im.gray_tables, im.gray_lights, pk.rh, lane_footprint, radiance, &general);
+              for (int l = 0; l < lanes; ++l) acc_gray[pk.pixel[l]] += radiance[l];
+              for (; general != 0; general &= general - 1) {  // lanes of materials the packet path leaves
+                const int l = __builtin_ctz(general);
+                if (l < lanes) acc_gray[pk.pixel[l]] += luma(shadeLane(l));
               }
+            }
+            for (int l = 0; l < lanes; ++l) {
+              if (!packets && pk.rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID) acc[pk.pixel[l]] += shadeLane(l);
               if (reuse_samples_for_geometry && want_geometry)
                 writeGeometry(p0 + pk.pixel[l], pk, l, dirs[l]);
             }
@@ -485,7 +568,7 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
                 orgs[lanes] = R * rays.origin[sample] + im.p_world_cam[pose0 + bj];
                 setRay(pk, lanes, orgs[lanes], dirs[lanes]);
                 pk.pixel[lanes] = std::uint32_t(i);
-                lane_sample[lanes] = std::uint32_t(sample);
+                lane_footprint[lanes] = rays.footprint_rad[sample];
                 if (++lanes == kPacket) flush();
               }
             }
@@ -514,12 +597,14 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
             const size_t pix = p0 + i;
             const std::uint32_t idx = rays.pixel_index[pix];
             out->valid[idx] = 1;
-            Eigen::Vector3f L = acc[i] * (scale * rays.vignetting[pix]);
             float ch[3];
             int nch = channels;
-            if (channels == 1) {
-              ch[0] = 0.2126f * L.x() + 0.7152f * L.y() + 0.0722f * L.z();
+            if (packets) {
+              ch[0] = acc_gray[i] * (scale * rays.vignetting[pix]);
+            } else if (channels == 1) {
+              ch[0] = luma(acc[i] * (scale * rays.vignetting[pix]));
             } else {
+              const Eigen::Vector3f L = acc[i] * (scale * rays.vignetting[pix]);
               ch[0] = L.x();
               ch[1] = L.y();
               ch[2] = L.z();

@@ -93,7 +93,8 @@ struct RenderOutput {
 };
 
 struct RenderStats {
-  double bvh_build_ms = 0;
+  double bvh_build_ms = 0;       ///< Embree geometry and BVH (and the per-mesh shading data)
+  double shading_tables_ms = 0;  ///< the gray packet path's triangle records and luminance pyramids
   std::size_t triangles = 0;
 };
 

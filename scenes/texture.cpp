@@ -314,22 +314,15 @@ Texture::Texture(std::string name, int width, int height, std::vector<std::uint8
                                 std::to_string(width) + "x" + std::to_string(height) + " RGBA8)");
   }
   int w = width, h = height;
-  levels_.push_back(Level{w, h, std::move(rgba), {}});
+  levels_.push_back(Level{w, h, std::move(rgba)});
   std::vector<float> lin;  // linear RGBA of the level above, unquantized
   while (w > 1 || h > 1) {
     const int nw = std::max(1, w / 2), nh = std::max(1, h / 2);
     lin =
         levels_.size() == 1 ? downsampleLevel0(levels_[0].rgba, w, h, nw, nh) : downsample(lin, w, h, nw, nh);
-    levels_.push_back(Level{nw, nh, encodeLevel(lin), {}});
+    levels_.push_back(Level{nw, nh, encodeLevel(lin)});
     w = nw;
     h = nh;
-  }
-  for (Level& L : levels_) {
-    L.luminance.resize(size_t(L.width) * size_t(L.height));
-    for (size_t i = 0; i < L.luminance.size(); ++i) {
-      const std::uint8_t* p = L.rgba.data() + 4 * i;
-      L.luminance[i] = 0.2126f * kSrgbToLinear[p[0]] + 0.7152f * kSrgbToLinear[p[1]] + 0.0722f * kSrgbToLinear[p[2]];
-    }
   }
 }
 
@@ -383,45 +376,6 @@ Eigen::Vector4f Texture::sample(const Eigen::Vector2f& uv_in, float lod) const {
   if (l0 >= last || frac <= 0.f) return sampleLevel(l0, uv, sampler_.min_filter);
   return (1.f - frac) * sampleLevel(l0, uv, sampler_.min_filter) +
          frac * sampleLevel(l0 + 1, uv, sampler_.min_filter);
-}
-
-float Texture::sampleLevelLuminance(int level, const Eigen::Vector2f& uv, FilterMode filter) const {
-  const Level& L = levels_[size_t(level)];
-  const WrapMode ws = sampler_.wrap_s, wt = sampler_.wrap_t;
-  const float u = uv.x() * float(L.width);
-  const float v = uv.y() * float(L.height);
-  const float* Y = L.luminance.data();
-  if (filter == FilterMode::kNearest) {
-    return Y[size_t(wrapIndex(fastFloor(v), L.height, wt)) * size_t(L.width) +
-             size_t(wrapIndex(fastFloor(u), L.width, ws))];
-  }
-  const float s = u - 0.5f, t = v - 0.5f;
-  const int xi = fastFloor(s), yi = fastFloor(t);
-  const float ax = s - float(xi), ay = t - float(yi);
-  const int x0 = wrapIndex(xi, L.width, ws), x1 = wrapIndex(xi + 1, L.width, ws);
-  const float* r0 = Y + size_t(wrapIndex(yi, L.height, wt)) * size_t(L.width);
-  const float* r1 = Y + size_t(wrapIndex(yi + 1, L.height, wt)) * size_t(L.width);
-  const float top = r0[x0] + ax * (r0[x1] - r0[x0]);
-  const float bottom = r1[x0] + ax * (r1[x1] - r1[x0]);
-  return top + ay * (bottom - top);
-}
-
-float Texture::sampleLuminance(const Eigen::Vector2f& uv_in, float lod) const {
-  // Same level selection as sample().
-  if (levels_.empty()) return 1.f;
-  const Eigen::Vector2f uv(reduce(uv_in.x(), sampler_.wrap_s), reduce(uv_in.y(), sampler_.wrap_t));
-  if (!(lod > 0.f)) return sampleLevelLuminance(0, uv, sampler_.mag_filter);
-  const int last = int(levels_.size()) - 1;
-  if (!sampler_.mipmaps || last == 0) return sampleLevelLuminance(0, uv, sampler_.min_filter);
-  const float l = std::min(lod, float(last));
-  if (sampler_.mip_filter == FilterMode::kNearest) {
-    return sampleLevelLuminance(std::min(last, int(l + 0.5f)), uv, sampler_.min_filter);
-  }
-  const int l0 = int(l);
-  const float frac = l - float(l0);
-  if (l0 >= last || frac <= 0.f) return sampleLevelLuminance(l0, uv, sampler_.min_filter);
-  return (1.f - frac) * sampleLevelLuminance(l0, uv, sampler_.min_filter) +
-         frac * sampleLevelLuminance(l0 + 1, uv, sampler_.min_filter);
 }
 
 }  // namespace palsim::scenes

@@ -49,21 +49,14 @@ class Texture {
 
   /// Linear RGBA at uv with the given level of detail (see top of file).
   Eigen::Vector4f sample(const Eigen::Vector2f& uv, float lod) const;
-  /// Linear luminance (Rec. 709: 0.2126 R + 0.7152 G + 0.0722 B of the linear colour) at uv, from a
-  /// float luminance pyramid made of the same (sRGB-quantized) levels: equals the luminance of
-  /// sample() up to float rounding, at a fraction of the cost (one channel, no decoding). The
-  /// renderer's gray fast path.
-  float sampleLuminance(const Eigen::Vector2f& uv, float lod) const;
 
  private:
   struct Level {
     int width = 0, height = 0;
     std::vector<std::uint8_t> rgba;
-    std::vector<float> luminance;  ///< linear luminance of rgba, one float per texel
   };
   Eigen::Vector4f fetch(const Level& level, int x, int y) const;
   Eigen::Vector4f sampleLevel(int level, const Eigen::Vector2f& uv, FilterMode filter) const;
-  float sampleLevelLuminance(int level, const Eigen::Vector2f& uv, FilterMode filter) const;
 
   std::string name_;
   Sampler sampler_;

@@ -22,7 +22,7 @@ palsim_add_test(scenes_tests SOURCES scenes/gltf_loader_test.cpp scenes/texture_
                 scenes/palvio_room_test.cpp DEPS palsim_scenes nlohmann_json::nlohmann_json)
 
 # Renderer: geometry exactness against the lens models, determinism.
-palsim_add_test(render_tests SOURCES render/render_geometry_test.cpp
+palsim_add_test(render_tests SOURCES render/render_geometry_test.cpp render/gray_packet_test.cpp
                 DEPS palsim_render palsim_sequence palsim_io TBB::tbb)
 
 # Trajectory files and metrics (ATE / RPE known answers); `palsim eval` through the real binary.

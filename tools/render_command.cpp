@@ -144,7 +144,8 @@ void runBench(const RenderCliOptions& o) {
               renderer.stats().triangles, scene.textures.size(), scene_ms);
   std::printf("camera %s %d x %d: %zu rays at 1 spp, %zu at 4 spp\n", calib.camera.modelName().c_str(),
               calib.camera.width(), calib.camera.height(), t1.direction.size(), t4.direction.size());
-  std::printf("bvh_build_ms=%.1f\n", renderer.stats().bvh_build_ms);
+  std::printf("bvh_build_ms=%.1f shading_tables_ms=%.1f\n", renderer.stats().bvh_build_ms,
+              renderer.stats().shading_tables_ms);
   render::RenderOutput out;
   auto pose = [&](std::int64_t t) {  // a slow turn, so frames differ
     Eigen::Isometry3d Tt = T;

@@ -423,6 +423,61 @@ TEST(RenderShading, GrayFastPathEqualsTheLuminanceOfRgb) {
   EXPECT_LE(max_diff, 1.0);
 }
 
+// Gray output hands the materials the packet path does not shade (colour factors, an emissive
+// texture, nearest filtering) to the general path, lane by lane: still the luminance of RGB.
+TEST(RenderShading, GrayPacketsLeaveOtherMaterialsToTheGeneralPath) {
+  scenes::Scene scene;
+  std::vector<std::uint8_t> rgba(64 * 64 * 4);
+  std::uint64_t x = 99;
+  for (auto& b : rgba) {
+    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+    b = std::uint8_t(x >> 56);
+  }
+  scene.textures.emplace_back("noise", 64, 64, rgba);
+  scenes::Sampler nearest;
+  nearest.min_filter = nearest.mag_filter = scenes::FilterMode::kNearest;
+  scene.textures.emplace_back("noise nearest", 64, 64, rgba, nearest);
+  scenes::Material coloured, glowing, blocky, plain;
+  coloured.base_color_factor = Eigen::Vector4f(0.9f, 0.3f, 0.1f, 1);
+  coloured.base_color.texture = 0;
+  glowing.base_color.texture = 0;
+  glowing.emissive.texture = 0;
+  glowing.emissive_factor = Eigen::Vector3f::Constant(0.2f);
+  blocky.base_color.texture = 1;
+  plain.base_color.texture = 0;
+  scene.materials = {coloured, glowing, blocky, plain};
+  using Plane = std::pair<Eigen::Vector3d, Eigen::Vector3d>;
+  const Plane planes[] = {{Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0, 0, 1)},
+                          {Eigen::Vector3d(2, 0, 0), Eigen::Vector3d(-1, 0, 0)},
+                          {Eigen::Vector3d(-2, 0, 0), Eigen::Vector3d(1, 0, 0)},
+                          {Eigen::Vector3d(0, 2, 0), Eigen::Vector3d(0, -1, 0)}};
+  for (int m = 0; m < 4; ++m) {
+    scenes::Mesh q = quadMesh(planes[m].first, planes[m].second, 6.0, m);
+    q.uv0 = {{0, 0}, {8, 0}, {8, 8}, {0, 8}};
+    scene.meshes.push_back(q);
+  }
+  render::Renderer renderer(scene);
+  camera::RayTableOptions to;
+  to.spp = 2;
+  const camera::RayTable table = camera::buildRayTable(smallPal(), to);
+  render::RenderOptions opt;
+  opt.want_ids = true;
+  render::RenderOutput gray, rgb;
+  auto T = [](std::int64_t) { return Eigen::Isometry3d::Identity(); };
+  renderer.render(sequence::viewOf(table), T, 0, opt, &gray);
+  opt.sensor.rgb = true;
+  renderer.render(sequence::viewOf(table), T, 0, opt, &rgb);
+  double max_diff = 0;
+  long seen[4] = {0, 0, 0, 0};
+  for (size_t i = 0; i < gray.image.size(); ++i) {
+    const double y = 0.2126 * rgb.image[3 * i] + 0.7152 * rgb.image[3 * i + 1] + 0.0722 * rgb.image[3 * i + 2];
+    max_diff = std::max(max_diff, std::abs(y - gray.image[i]));
+    if (gray.mesh_id[i] < 4) ++seen[gray.mesh_id[i]];
+  }
+  for (int m = 0; m < 4; ++m) EXPECT_GT(seen[m], 2000) << "mesh " << m;
+  EXPECT_LE(max_diff, 1.0);
+}
+
 }  // namespace
 }  // namespace palsim
 

@@ -1,0 +1,490 @@
+// The gray packet shader (see gray_packet.h). Each stage is a loop over the 16 lanes of a packet with
+// no branches (selects only), so that GCC vectorizes it; the function is compiled three times
+// (baseline x86-64, AVX2, AVX-512F) and the loader picks the best the CPU has (GCC target_clones).
+//
+// Determinism: this file is built with -ffp-contract=off (no fused multiply-adds, which only some
+// clones would have) and uses no approximate instructions and no libm call but sqrt (exact in
+// IEEE 754): every clone gives the same bits, lane by lane, as the scalar baseline.
+#include "render/gray_packet.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+namespace palsim::render::detail {
+namespace {
+
+constexpr int K = kPacketLanes;
+
+// floor() as an int for |x| < 2^31 (callers keep x far inside).
+inline int floorToInt(float x) {
+  const int i = int(x);
+  return i - int(x < float(i));
+}
+
+// log2(x) for x > 0: exponent plus an odd series in z = (m - 1) / (m + 1), m in [sqrt(1/2), sqrt(2)):
+// log2 m = (2 / ln 2) (z + z^3/3 + ... + z^9/9), |z| <= 0.1716, truncation error < 1e-8. Only
+// selects the mip level, so 1e-7 is ample; what matters is that it is the same in every clone.
+inline float log2Positive(float x) {
+  const std::int32_t bits = std::bit_cast<std::int32_t>(x);
+  std::int32_t e = ((bits >> 23) & 0xff) - 127;
+  float m = std::bit_cast<float>((bits & 0x007fffff) | 0x3f800000);  // [1, 2)
+  const bool high = m > 1.41421356f;
+  m = high ? 0.5f * m : m;
+  e += high ? 1 : 0;
+  const float z = (m - 1.f) / (m + 1.f), z2 = z * z;
+  const float series =
+      z * (2.88539008f + z2 * (0.961796694f + z2 * (0.577078016f + z2 * (0.412198583f + z2 * 0.320598898f))));
+  return float(e) + series;
+}
+
+// A texture coordinate reduced to one period of its wrap mode (as scenes::Texture does): [0, 1]
+// repeat, [-1, 2] clamp, [0, 2] mirrored repeat; NaN, Inf and |u| >= 2^23 -> 0 (clamp: NaN -> 0).
+inline float reduceCoord(float u, std::int32_t mode) {
+  const bool finite_small = std::fabs(u) < 8388608.f;  // false for NaN and Inf
+  const float w = finite_small ? u : 0.f;
+  const float repeat = w - float(floorToInt(w));
+  const float mirror = w - 2.f * float(floorToInt(0.5f * w));
+  float clamp = u < -1.f ? -1.f : (u > 2.f ? 2.f : u);
+  clamp = clamp == clamp ? clamp : 0.f;
+  return mode == 0 ? repeat : (mode == 1 ? clamp : mirror);
+}
+
+// Texel index i (from a reduced coordinate) wrapped into [0, n).
+inline std::int32_t wrapIndex(std::int32_t i, std::int32_t n, std::int32_t mode) {
+  std::int32_t r = i < 0 ? i + n : i;
+  r = r >= n ? r - n : r;
+  const std::int32_t period = 2 * n;
+  std::int32_t m = i < 0 ? i + period : i;
+  m = m >= period ? m - period : m;
+  m = m < n ? m : period - 1 - m;
+  const std::int32_t c = i < 0 ? 0 : (i >= n ? n - 1 : i);
+  return mode == 0 ? r : (mode == 1 ? c : m);
+}
+
+// The four texels and weights of a bilinear (GL_LINEAR) lookup of one level at a reduced coordinate:
+// texel centres at half-integers. Pure arithmetic; the loads happen in a later loop.
+struct Bilinear {
+  std::int32_t i00, i10, i01, i11;
+  float ax, ay;
+};
+inline Bilinear bilinearTaps(const GrayLevel& L, float u, float v, std::int32_t ws, std::int32_t wt) {
+  const float s = u * float(L.width) - 0.5f, t = v * float(L.height) - 0.5f;
+  const std::int32_t xi = floorToInt(s), yi = floorToInt(t);
+  const std::int32_t x0 = wrapIndex(xi, L.width, ws), x1 = wrapIndex(xi + 1, L.width, ws);
+  const std::int32_t r0 = L.offset + wrapIndex(yi, L.height, wt) * L.width;
+  const std::int32_t r1 = L.offset + wrapIndex(yi + 1, L.height, wt) * L.width;
+  return {r0 + x0, r0 + x1, r1 + x0, r1 + x1, s - float(xi), t - float(yi)};
+}
+
+inline float bilinearValue(const std::uint16_t* Y, std::int32_t i00, std::int32_t i10, std::int32_t i01,
+                           std::int32_t i11, float ax, float ay) {
+  const float c00 = float(Y[i00]), c10 = float(Y[i10]), c01 = float(Y[i01]), c11 = float(Y[i11]);
+  const float top = c00 + ax * (c10 - c00);
+  const float bottom = c01 + ax * (c11 - c01);
+  return top + ay * (bottom - top);
+}
+
+}  // namespace
+
+GrayTables::GrayTables() {
+  textures.assign(1, GrayTexture{});  // slot 0: 1x1 white, for untextured triangles
+  levels.assign(1, GrayLevel{});
+  luminance = {32768, 0};  // 1.0, and the padding word
+  tris.assign(1, GrayTri{});
+}
+
+int addGrayTexture(const scenes::Texture& tex, GrayTables* tables) {
+  const scenes::Sampler& smp = tex.sampler();
+  if (smp.mag_filter != scenes::FilterMode::kLinear || smp.min_filter != scenes::FilterMode::kLinear ||
+      (smp.mipmaps && smp.mip_filter != scenes::FilterMode::kLinear))
+    return -1;
+  auto wrap = [](scenes::WrapMode m) {
+    return m == scenes::WrapMode::kRepeat ? 0 : (m == scenes::WrapMode::kClampToEdge ? 1 : 2);
+  };
+  GrayTexture gt;
+  gt.first_level = std::int32_t(tables->levels.size());
+  gt.last_level = smp.mipmaps ? tex.levelCount() - 1 : 0;
+  gt.wrap_s = wrap(smp.wrap_s);
+  gt.wrap_t = wrap(smp.wrap_t);
+  std::vector<std::uint16_t>& Y = tables->luminance;
+  Y.pop_back();  // the padding word stays last
+  for (int k = 0; k <= gt.last_level; ++k) {
+    GrayLevel lv;
+    lv.offset = std::int32_t(std::min<size_t>(Y.size(), 0x7fffffff));  // checked by grayTablesFitTheKernel
+    lv.width = tex.levelWidth(k);
+    lv.height = tex.levelHeight(k);
+    tables->levels.push_back(lv);
+    appendLuminance16(tex.levelRgba(k), &Y);
+  }
+  Y.push_back(0);
+  tables->textures.push_back(gt);
+  return int(tables->textures.size()) - 1;
+}
+
+bool grayTablesFitTheKernel(const GrayTables& tables) {
+  // Records are indexed as int32 words (16 per record), texels as int32 at 2-byte steps.
+  return tables.tris.size() < (size_t(1) << 27) && tables.luminance.size() < (size_t(1) << 31);
+}
+
+void appendLuminance16(const std::vector<std::uint8_t>& rgba, std::vector<std::uint16_t>* out) {
+  // Per channel, the weighted linear value in units of 2^-15: Y16 = round(wr[r] + wg[g] + wb[b]).
+  double wr[256], wg[256], wb[256];
+  for (int i = 0; i < 256; ++i) {
+    const double linear = scenes::srgbToLinear(float(i) / 255.f);
+    wr[i] = 0.2126 * 32768.0 * linear;
+    wg[i] = 0.7152 * 32768.0 * linear;
+    wb[i] = 0.0722 * 32768.0 * linear;
+  }
+  const size_t n = rgba.size() / 4;
+  const std::uint8_t* p = rgba.data();
+  for (size_t i = 0; i < n; ++i, p += 4) {
+    const double y = (wr[p[0]] + wg[p[1]]) + wb[p[2]];  // 0 .. 32768 (the weights sum to 1)
+    out->push_back(std::uint16_t(std::min(32768.0, y + 0.5)));
+  }
+}
+
+void shadeGrayPacketScalar(const GrayTables& tb, const GrayLights& lt, const RTCRayHit16& rh,
+                           const float* footprint_rad, float* out, std::uint32_t* general_lanes) {
+  alignas(64) std::int32_t tri[K];
+  alignas(64) float nx[K], ny[K], nz[K], px[K], py[K], pz[K], inv_cos[K], irr[K];
+  // Raw pointers, loaded once: loads of the vectors' members inside a loop would keep it scalar.
+  const GrayTri* tris = tb.tris.data();
+  const std::uint32_t* tri_offset = tb.tri_offset.data();
+  const GrayTexture* textures = tb.textures.data();
+  const GrayLevel* levels = tb.levels.data();
+  const std::uint16_t* Y = tb.luminance.data();
+
+  // Hit triangle (the dummy record 0 for a miss), normal facing the viewer, hit point.
+  for (int l = 0; l < K; ++l) {
+    const unsigned g = rh.hit.geomID[l];
+    const std::uint32_t mask = g != RTC_INVALID_GEOMETRY_ID ? ~0u : 0u;
+    const std::uint32_t first = tri_offset[g & mask];  // arithmetic select, so the load is not in a branch
+    tri[l] = std::int32_t((first + rh.hit.primID[l]) & mask);
+  }
+  for (int l = 0; l < K; ++l) {
+    const GrayTri& T = tris[tri[l]];
+    const float dx = rh.ray.dir_x[l], dy = rh.ray.dir_y[l], dz = rh.ray.dir_z[l], t = rh.ray.tfar[l];
+    float cx = T.n[0], cy = T.n[1], cz = T.n[2];
+    const float c = cx * dx + cy * dy + cz * dz;
+    const float flip = c > 0.f ? -1.f : 1.f;  // double-sided: face the viewer
+    cx *= flip;
+    cy *= flip;
+    cz *= flip;
+    const float cos_i = std::max(std::fabs(c), 0.05f);
+    inv_cos[l] = 1.f / cos_i;
+    nx[l] = cx;
+    ny[l] = cy;
+    nz[l] = cz;
+    px[l] = rh.ray.org_x[l] + t * dx;
+    py[l] = rh.ray.org_y[l] + t * dy;
+    pz[l] = rh.ray.org_z[l] + t * dz;
+    irr[l] = lt.ambient;
+  }
+  // Lambert: point lights (irradiance = I cos / d^2) and directional lights.
+  for (size_t j = 0; j < lt.point_intensity.size(); ++j) {
+    const float lx = lt.point_x[j], ly = lt.point_y[j], lz = lt.point_z[j], I = lt.point_intensity[j];
+    for (int l = 0; l < K; ++l) {
+      const float tx = lx - px[l], ty = ly - py[l], tz = lz - pz[l];
+      const float d2 = tx * tx + ty * ty + tz * tz;
+      const float d = std::sqrt(d2);
+      const float ndl = (nx[l] * tx + ny[l] * ty + nz[l] * tz) / d;
+      irr[l] += ndl > 0.f ? I * (ndl / d2) : 0.f;
+    }
+  }
+  for (size_t j = 0; j < lt.dir_irradiance.size(); ++j) {
+    const float tx = lt.dir_x[j], ty = lt.dir_y[j], tz = lt.dir_z[j], E = lt.dir_irradiance[j];
+    for (int l = 0; l < K; ++l) {
+      const float ndl = nx[l] * tx + ny[l] * ty + nz[l] * tz;
+      irr[l] += ndl > 0.f ? E * ndl : 0.f;
+    }
+  }
+  // Albedo: trilinear lookup in the luminance pyramid at the footprint's level of detail. In stages
+  // (level choice, texel indices, loads), so that no load sits behind a select: GCC would turn such
+  // a select into a branch and give up vectorizing the loop.
+  alignas(64) float u[K], v[K], frac[K];
+  alignas(64) std::int32_t lev0[K], lev1[K], ws[K], wt[K];
+  for (int l = 0; l < K; ++l) {
+    const GrayTri& T = tris[tri[l]];
+    const GrayTexture& X = textures[T.texture];
+    const float bu = rh.hit.u[l], bv = rh.hit.v[l], bw = 1.f - bu - bv;
+    u[l] = reduceCoord(bw * T.uv[0] + bu * T.uv[2] + bv * T.uv[4], X.wrap_s);
+    v[l] = reduceCoord(bw * T.uv[1] + bu * T.uv[3] + bv * T.uv[5], X.wrap_t);
+    ws[l] = X.wrap_s;
+    wt[l] = X.wrap_t;
+    const float texels = rh.ray.tfar[l] * footprint_rad[l] * T.texels_per_m * std::sqrt(inv_cos[l]);
+    const float lod = texels > 0.f ? log2Positive(texels) : -16.f;
+    const float last = float(X.last_level);
+    const float lc = lod > 0.f ? (lod < last ? lod : last) : 0.f;  // magnification: level 0
+    const std::int32_t l0 = std::int32_t(lc);
+    const bool blend = l0 < X.last_level;
+    frac[l] = blend ? lc - float(l0) : 0.f;
+    lev0[l] = X.first_level + l0;
+    lev1[l] = X.first_level + l0 + (blend ? 1 : 0);
+  }
+  alignas(64) std::int32_t a00[K], a10[K], a01[K], a11[K], b00[K], b10[K], b01[K], b11[K];
+  alignas(64) float aax[K], aay[K], bax[K], bay[K];
+  for (int l = 0; l < K; ++l) {
+    const Bilinear a = bilinearTaps(levels[lev0[l]], u[l], v[l], ws[l], wt[l]);
+    const Bilinear b = bilinearTaps(levels[lev1[l]], u[l], v[l], ws[l], wt[l]);
+    a00[l] = a.i00;
+    a10[l] = a.i10;
+    a01[l] = a.i01;
+    a11[l] = a.i11;
+    aax[l] = a.ax;
+    aay[l] = a.ay;
+    b00[l] = b.i00;
+    b10[l] = b.i10;
+    b01[l] = b.i01;
+    b11[l] = b.i11;
+    bax[l] = b.ax;
+    bay[l] = b.ay;
+  }
+  std::uint32_t general = 0;
+  for (int l = 0; l < K; ++l) {
+    const float a = bilinearValue(Y, a00[l], a10[l], a01[l], a11[l], aax[l], aay[l]);
+    const float b = bilinearValue(Y, b00[l], b10[l], b01[l], b11[l], bax[l], bay[l]);
+    const float y = ((1.f - frac[l]) * a + frac[l] * b) * (1.f / 32768.f);
+    const GrayTri& T = tris[tri[l]];
+    const bool is_general = T.general != 0;
+    out[l] = is_general ? 0.f : T.albedo * y * irr[l] + T.emission;
+    general |= std::uint32_t(is_general) << l;
+  }
+  for (int l = 0; l < K; ++l) out[l] = tri[l] != 0 ? out[l] : 0.f;
+  *general_lanes = general;
+}
+
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#define PALSIM_HAVE_AVX512_PACKET 1
+// The same computation as shadeGrayPacketScalar, one AVX-512 instruction per step for all 16 lanes.
+// Every arithmetic step is the scalar one in the same order (IEEE add, mul, div, sqrt, truncating
+// conversions), so both give the same bits; tests/render checks that lane by lane.
+// GCC 12's AVX-512 headers trip -Wuninitialized on their own _mm512_undefined_* placeholders.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+namespace {
+#define PALSIM_AVX512 __attribute__((target("avx512f"), always_inline)) inline
+
+PALSIM_AVX512 __m512 splat(float x) { return _mm512_set1_ps(x); }
+PALSIM_AVX512 __m512i splatI(std::int32_t x) { return _mm512_set1_epi32(x); }
+
+// Field k of 16 records of `stride` 32-bit words: base[index * stride + k].
+template <int kStride>
+PALSIM_AVX512 __m512 gatherF(const void* base, __m512i index, int k) {
+  const __m512i at = _mm512_add_epi32(_mm512_mullo_epi32(index, splatI(kStride)), splatI(k));
+  return _mm512_i32gather_ps(at, base, 4);
+}
+template <int kStride>
+PALSIM_AVX512 __m512i gatherI(const void* base, __m512i index, int k) {
+  const __m512i at = _mm512_add_epi32(_mm512_mullo_epi32(index, splatI(kStride)), splatI(k));
+  return _mm512_i32gather_epi32(at, base, 4);
+}
+
+PALSIM_AVX512 __m512i floorToInt16(__m512 x) {
+  const __m512i i = _mm512_cvttps_epi32(x);
+  const __mmask16 below = _mm512_cmp_ps_mask(x, _mm512_cvtepi32_ps(i), _CMP_LT_OQ);
+  return _mm512_mask_sub_epi32(i, below, i, splatI(1));
+}
+
+PALSIM_AVX512 __m512 log2Positive16(__m512 x) {
+  const __m512i bits = _mm512_castps_si512(x);
+  __m512i e = _mm512_sub_epi32(_mm512_and_si512(_mm512_srai_epi32(bits, 23), splatI(0xff)), splatI(127));
+  __m512 m = _mm512_castsi512_ps(
+      _mm512_or_si512(_mm512_and_si512(bits, splatI(0x007fffff)), splatI(0x3f800000)));
+  const __mmask16 high = _mm512_cmp_ps_mask(m, splat(1.41421356f), _CMP_GT_OQ);
+  m = _mm512_mask_mul_ps(m, high, splat(0.5f), m);
+  e = _mm512_mask_add_epi32(e, high, e, splatI(1));
+  const __m512 z = _mm512_div_ps(_mm512_sub_ps(m, splat(1.f)), _mm512_add_ps(m, splat(1.f)));
+  const __m512 z2 = _mm512_mul_ps(z, z);
+  __m512 p = _mm512_add_ps(splat(0.412198583f), _mm512_mul_ps(z2, splat(0.320598898f)));
+  p = _mm512_add_ps(splat(0.577078016f), _mm512_mul_ps(z2, p));
+  p = _mm512_add_ps(splat(0.961796694f), _mm512_mul_ps(z2, p));
+  p = _mm512_add_ps(splat(2.88539008f), _mm512_mul_ps(z2, p));
+  return _mm512_add_ps(_mm512_cvtepi32_ps(e), _mm512_mul_ps(z, p));
+}
+
+PALSIM_AVX512 __m512 select3(__m512i mode, __m512 repeat, __m512 clamp, __m512 mirror) {
+  const __mmask16 is_repeat = _mm512_cmpeq_epi32_mask(mode, splatI(0));
+  const __mmask16 is_clamp = _mm512_cmpeq_epi32_mask(mode, splatI(1));
+  return _mm512_mask_blend_ps(is_repeat, _mm512_mask_blend_ps(is_clamp, mirror, clamp), repeat);
+}
+PALSIM_AVX512 __m512i select3I(__m512i mode, __m512i repeat, __m512i clamp, __m512i mirror) {
+  const __mmask16 is_repeat = _mm512_cmpeq_epi32_mask(mode, splatI(0));
+  const __mmask16 is_clamp = _mm512_cmpeq_epi32_mask(mode, splatI(1));
+  return _mm512_mask_blend_epi32(is_repeat, _mm512_mask_blend_epi32(is_clamp, mirror, clamp), repeat);
+}
+
+PALSIM_AVX512 __m512 reduceCoord16(__m512 u, __m512i mode) {
+  const __m512 abs_u = _mm512_castsi512_ps(_mm512_and_si512(_mm512_castps_si512(u), splatI(0x7fffffff)));
+  const __mmask16 finite_small = _mm512_cmp_ps_mask(abs_u, splat(8388608.f), _CMP_LT_OQ);
+  const __m512 w = _mm512_maskz_mov_ps(finite_small, u);
+  const __m512 repeat = _mm512_sub_ps(w, _mm512_cvtepi32_ps(floorToInt16(w)));
+  const __m512 mirror =
+      _mm512_sub_ps(w, _mm512_mul_ps(splat(2.f), _mm512_cvtepi32_ps(floorToInt16(_mm512_mul_ps(splat(0.5f), w)))));
+  __m512 clamp = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(u, splat(2.f), _CMP_GT_OQ), u, splat(2.f));
+  clamp = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(u, splat(-1.f), _CMP_LT_OQ), clamp, splat(-1.f));
+  clamp = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(clamp, clamp, _CMP_EQ_OQ), clamp);  // NaN -> 0
+  return select3(mode, repeat, clamp, mirror);
+}
+
+PALSIM_AVX512 __m512i wrapIndex16(__m512i i, __m512i n, __m512i mode) {
+  const __mmask16 negative = _mm512_cmplt_epi32_mask(i, splatI(0));
+  __m512i r = _mm512_mask_add_epi32(i, negative, i, n);
+  r = _mm512_mask_sub_epi32(r, _mm512_cmpge_epi32_mask(r, n), r, n);
+  const __m512i period = _mm512_add_epi32(n, n);
+  __m512i m = _mm512_mask_add_epi32(i, negative, i, period);
+  m = _mm512_mask_sub_epi32(m, _mm512_cmpge_epi32_mask(m, period), m, period);
+  m = _mm512_mask_blend_epi32(_mm512_cmplt_epi32_mask(m, n), _mm512_sub_epi32(_mm512_sub_epi32(period, splatI(1)), m),
+                              m);
+  __m512i c = _mm512_mask_blend_epi32(_mm512_cmpge_epi32_mask(i, n), i, _mm512_sub_epi32(n, splatI(1)));
+  c = _mm512_maskz_mov_epi32(static_cast<__mmask16>(~negative), c);
+  return select3I(mode, r, c, m);
+}
+
+// Bilinear Y16 value of one level (record index `level`) at reduced coordinates.
+PALSIM_AVX512 __m512 bilinear16(const GrayLevel* levels, const std::uint16_t* Y, __m512i level, __m512 u,
+                                __m512 v, __m512i ws, __m512i wt) {
+  const __m512i offset = gatherI<4>(levels, level, 0);
+  const __m512i width = gatherI<4>(levels, level, 1);
+  const __m512i height = gatherI<4>(levels, level, 2);
+  const __m512 s = _mm512_sub_ps(_mm512_mul_ps(u, _mm512_cvtepi32_ps(width)), splat(0.5f));
+  const __m512 t = _mm512_sub_ps(_mm512_mul_ps(v, _mm512_cvtepi32_ps(height)), splat(0.5f));
+  const __m512i xi = floorToInt16(s), yi = floorToInt16(t);
+  const __m512 ax = _mm512_sub_ps(s, _mm512_cvtepi32_ps(xi));
+  const __m512 ay = _mm512_sub_ps(t, _mm512_cvtepi32_ps(yi));
+  const __m512i one = splatI(1);
+  const __m512i x0 = wrapIndex16(xi, width, ws), x1 = wrapIndex16(_mm512_add_epi32(xi, one), width, ws);
+  const __m512i r0 = _mm512_add_epi32(offset, _mm512_mullo_epi32(wrapIndex16(yi, height, wt), width));
+  const __m512i r1 =
+      _mm512_add_epi32(offset, _mm512_mullo_epi32(wrapIndex16(_mm512_add_epi32(yi, one), height, wt), width));
+  // 16-bit texels: 32-bit gathers at a 2-byte scale, low halves kept (the array has 1 element of
+  // padding, so the last texel's upper half is readable).
+  const __m512i lo = splatI(0xffff);
+  const __m512 c00 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_i32gather_epi32(_mm512_add_epi32(r0, x0), Y, 2), lo));
+  const __m512 c10 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_i32gather_epi32(_mm512_add_epi32(r0, x1), Y, 2), lo));
+  const __m512 c01 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_i32gather_epi32(_mm512_add_epi32(r1, x0), Y, 2), lo));
+  const __m512 c11 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_i32gather_epi32(_mm512_add_epi32(r1, x1), Y, 2), lo));
+  const __m512 top = _mm512_add_ps(c00, _mm512_mul_ps(ax, _mm512_sub_ps(c10, c00)));
+  const __m512 bottom = _mm512_add_ps(c01, _mm512_mul_ps(ax, _mm512_sub_ps(c11, c01)));
+  return _mm512_add_ps(top, _mm512_mul_ps(ay, _mm512_sub_ps(bottom, top)));
+}
+
+// (w0 a + w1 b) + w2 c, the scalar evaluation order of a barycentric interpolation.
+PALSIM_AVX512 __m512 interp(__m512 w0, __m512 w1, __m512 w2, __m512 a, __m512 b, __m512 c) {
+  return _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(w0, a), _mm512_mul_ps(w1, b)), _mm512_mul_ps(w2, c));
+}
+
+PALSIM_AVX512 __m512 dot3(__m512 ax, __m512 ay, __m512 az, __m512 bx, __m512 by, __m512 bz) {
+  return _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(ax, bx), _mm512_mul_ps(ay, by)), _mm512_mul_ps(az, bz));
+}
+}  // namespace
+
+__attribute__((target("avx512f"))) void shadeGrayPacketAvx512(const GrayTables& tb, const GrayLights& lt,
+                                                               const RTCRayHit16& rh, const float* footprint_rad,
+                                                               float* out, std::uint32_t* general_lanes) {
+  const GrayTri* tris = tb.tris.data();
+  const __m512i geom = _mm512_loadu_si512(rh.hit.geomID);
+  const __mmask16 hit = _mm512_cmpneq_epi32_mask(geom, splatI(-1));
+  const __m512i first = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), hit, geom, tb.tri_offset.data(), 4);
+  const __m512i tri = _mm512_maskz_add_epi32(hit, first, _mm512_loadu_si512(rh.hit.primID));
+  const __mmask16 valid = _mm512_cmpneq_epi32_mask(tri, _mm512_setzero_si512());
+
+  const __m512 dx = _mm512_loadu_ps(rh.ray.dir_x), dy = _mm512_loadu_ps(rh.ray.dir_y),
+               dz = _mm512_loadu_ps(rh.ray.dir_z), t = _mm512_loadu_ps(rh.ray.tfar);
+  __m512 nx = gatherF<16>(tris, tri, 0), ny = gatherF<16>(tris, tri, 1), nz = gatherF<16>(tris, tri, 2);
+  const __m512 c = dot3(nx, ny, nz, dx, dy, dz);
+  const __m512 flip = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(c, _mm512_setzero_ps(), _CMP_GT_OQ), splat(1.f),
+                                           splat(-1.f));
+  nx = _mm512_mul_ps(nx, flip);
+  ny = _mm512_mul_ps(ny, flip);
+  nz = _mm512_mul_ps(nz, flip);
+  const __m512 abs_c = _mm512_castsi512_ps(_mm512_and_si512(_mm512_castps_si512(c), splatI(0x7fffffff)));
+  const __m512 cos_i = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(abs_c, splat(0.05f), _CMP_LT_OQ), abs_c, splat(0.05f));
+  const __m512 inv_cos = _mm512_div_ps(splat(1.f), cos_i);
+  const __m512 px = _mm512_add_ps(_mm512_loadu_ps(rh.ray.org_x), _mm512_mul_ps(t, dx));
+  const __m512 py = _mm512_add_ps(_mm512_loadu_ps(rh.ray.org_y), _mm512_mul_ps(t, dy));
+  const __m512 pz = _mm512_add_ps(_mm512_loadu_ps(rh.ray.org_z), _mm512_mul_ps(t, dz));
+  __m512 irr = splat(lt.ambient);
+  for (size_t j = 0; j < lt.point_intensity.size(); ++j) {
+    const __m512 tx = _mm512_sub_ps(splat(lt.point_x[j]), px);
+    const __m512 ty = _mm512_sub_ps(splat(lt.point_y[j]), py);
+    const __m512 tz = _mm512_sub_ps(splat(lt.point_z[j]), pz);
+    const __m512 d2 = dot3(tx, ty, tz, tx, ty, tz);
+    const __m512 ndl = _mm512_div_ps(dot3(nx, ny, nz, tx, ty, tz), _mm512_sqrt_ps(d2));
+    const __mmask16 lit = _mm512_cmp_ps_mask(ndl, _mm512_setzero_ps(), _CMP_GT_OQ);
+    irr = _mm512_add_ps(irr, _mm512_maskz_mul_ps(lit, splat(lt.point_intensity[j]), _mm512_div_ps(ndl, d2)));
+  }
+  for (size_t j = 0; j < lt.dir_irradiance.size(); ++j) {
+    const __m512 ndl = dot3(nx, ny, nz, splat(lt.dir_x[j]), splat(lt.dir_y[j]), splat(lt.dir_z[j]));
+    const __mmask16 lit = _mm512_cmp_ps_mask(ndl, _mm512_setzero_ps(), _CMP_GT_OQ);
+    irr = _mm512_add_ps(irr, _mm512_maskz_mul_ps(lit, splat(lt.dir_irradiance[j]), ndl));
+  }
+
+  const __m512i tex = gatherI<16>(tris, tri, 12);
+  const __m512i first_level = gatherI<4>(tb.textures.data(), tex, 0);
+  const __m512i last_level = gatherI<4>(tb.textures.data(), tex, 1);
+  const __m512i ws = gatherI<4>(tb.textures.data(), tex, 2);
+  const __m512i wt = gatherI<4>(tb.textures.data(), tex, 3);
+  const __m512 bu = _mm512_loadu_ps(rh.hit.u), bv = _mm512_loadu_ps(rh.hit.v);
+  const __m512 bw = _mm512_sub_ps(_mm512_sub_ps(splat(1.f), bu), bv);
+  const __m512 u = reduceCoord16(
+      interp(bw, bu, bv, gatherF<16>(tris, tri, 6), gatherF<16>(tris, tri, 8), gatherF<16>(tris, tri, 10)), ws);
+  const __m512 v = reduceCoord16(
+      interp(bw, bu, bv, gatherF<16>(tris, tri, 7), gatherF<16>(tris, tri, 9), gatherF<16>(tris, tri, 11)), wt);
+  const __m512 texels = _mm512_mul_ps(
+      _mm512_mul_ps(_mm512_mul_ps(t, _mm512_loadu_ps(footprint_rad)), gatherF<16>(tris, tri, 5)),
+      _mm512_sqrt_ps(inv_cos));
+  const __mmask16 positive = _mm512_cmp_ps_mask(texels, _mm512_setzero_ps(), _CMP_GT_OQ);
+  const __m512 lod = _mm512_mask_blend_ps(positive, splat(-16.f), log2Positive16(texels));
+  const __m512 last = _mm512_cvtepi32_ps(last_level);
+  const __m512 capped = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(lod, last, _CMP_LT_OQ), last, lod);
+  const __m512 lc = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(lod, _mm512_setzero_ps(), _CMP_GT_OQ), capped);
+  const __m512i l0 = _mm512_cvttps_epi32(lc);
+  const __mmask16 blend = _mm512_cmplt_epi32_mask(l0, last_level);
+  const __m512 frac = _mm512_maskz_sub_ps(blend, lc, _mm512_cvtepi32_ps(l0));
+  const __m512i lev0 = _mm512_add_epi32(first_level, l0);
+  const __m512i lev1 = _mm512_mask_add_epi32(lev0, blend, lev0, splatI(1));
+  const std::uint16_t* Y = tb.luminance.data();
+  const __m512 a = bilinear16(tb.levels.data(), Y, lev0, u, v, ws, wt);
+  const __m512 b = bilinear16(tb.levels.data(), Y, lev1, u, v, ws, wt);
+  const __m512 y = _mm512_mul_ps(
+      _mm512_add_ps(_mm512_mul_ps(_mm512_sub_ps(splat(1.f), frac), a), _mm512_mul_ps(frac, b)), splat(1.f / 32768.f));
+  const __mmask16 general = _mm512_cmpneq_epi32_mask(gatherI<16>(tris, tri, 13), _mm512_setzero_si512());
+  const __m512 L = _mm512_add_ps(_mm512_mul_ps(_mm512_mul_ps(gatherF<16>(tris, tri, 3), y), irr),
+                                 gatherF<16>(tris, tri, 4));
+  _mm512_storeu_ps(out, _mm512_maskz_mov_ps(static_cast<__mmask16>(valid & ~general), L));
+  *general_lanes = std::uint32_t(general);
+}
+#pragma GCC diagnostic pop
+#endif
+
+bool grayPacketAvx512Available() {
+#if defined(PALSIM_HAVE_AVX512_PACKET)
+  static const bool available = __builtin_cpu_supports("avx512f");
+  return available;
+#else
+  return false;
+#endif
+}
+
+#if !defined(PALSIM_HAVE_AVX512_PACKET)
+void shadeGrayPacketAvx512(const GrayTables& tb, const GrayLights& lt, const RTCRayHit16& rh,
+                           const float* footprint_rad, float* out, std::uint32_t* general_lanes) {
+  shadeGrayPacketScalar(tb, lt, rh, footprint_rad, out, general_lanes);
+}
+#endif
+
+void shadeGrayPacket(const GrayTables& tb, const GrayLights& lt, const RTCRayHit16& rh, const float* footprint_rad,
+                     float* out, std::uint32_t* general_lanes) {
+  if (grayPacketAvx512Available()) return shadeGrayPacketAvx512(tb, lt, rh, footprint_rad, out, general_lanes);
+  shadeGrayPacketScalar(tb, lt, rh, footprint_rad, out, general_lanes);
+}
+
+}  // namespace palsim::render::detail

@@ -1,0 +1,94 @@
+// The renderer's hot path for gray output under gray lights (the default): shading of a whole
+// 16-ray packet at once, lane by lane in plain loops that the compiler turns into SIMD code (AVX2 or
+// AVX-512 clones picked at run time, see gray_packet.cpp). Internal to render/.
+//
+// Everything a hit needs is laid out for gathers: one 64-byte record per triangle (normal, gray
+// material factors, transformed UVs, texel density, texture slot), one record per texture and per
+// mip level, and a single array holding the luminance pyramids of all textures as 16-bit fixed point.
+//
+// Luminance fixed point: Y16 = round(Y * 2^15) of the linear Rec. 709 luminance Y in [0, 1] of each
+// (sRGB8) texel, so that 1.0 is exact and the decoding is an exact power-of-two scale. The step is
+// 2^-15 = 3.1e-5, 1/128 of one output DN at unit exposure: invisible after 8-bit quantization.
+#pragma once
+
+#include <embree3/rtcore.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "scenes/scene.h"
+
+namespace palsim::render::detail {
+
+constexpr int kPacketLanes = 16;
+
+/// One triangle, as the gray packet path reads it: one cache line.
+struct alignas(64) GrayTri {
+  float n[3] = {0, 0, 1};      ///< unit geometric normal, world frame
+  float albedo = 1;            ///< gray base colour factor
+  float emission = 0;          ///< gray emissive factor (added after lighting)
+  float texels_per_m = 0;      ///< level-0 texel density on the surface (0: untextured)
+  float uv[6] = {0, 0, 0, 0, 0, 0};  ///< UVs of the three corners, texture transform applied
+  std::int32_t texture = 0;    ///< slot in GrayTables::textures (0: none, a 1x1 white texture)
+  std::int32_t general = 0;    ///< != 0: this triangle's material needs the general shading path
+  std::int32_t pad[2] = {0, 0};
+};
+static_assert(sizeof(GrayTri) == 64, "one cache line per triangle");
+
+struct GrayTexture {
+  std::int32_t first_level = 0;  ///< index of level 0 in GrayTables::levels
+  std::int32_t last_level = 0;   ///< number of levels - 1
+  std::int32_t wrap_s = 0, wrap_t = 0;  ///< 0 repeat, 1 clamp to edge, 2 mirrored repeat
+};
+
+struct GrayLevel {
+  std::int32_t offset = 0;  ///< first texel in GrayTables::luminance
+  std::int32_t width = 1, height = 1;
+  std::int32_t pad = 0;
+};
+
+/// Built once per scene by the renderer; read-only while rendering.
+struct GrayTables {
+  GrayTables();  ///< the dummy triangle, the white texture and the padding word only
+  std::vector<std::uint32_t> tri_offset;  ///< per Embree geometry id: index of its first GrayTri
+  std::vector<GrayTri> tris;              ///< [0] is a dummy that misses read
+  std::vector<GrayTexture> textures;      ///< [0] is the 1x1 white texture of untextured triangles
+  std::vector<GrayLevel> levels;
+  std::vector<std::uint16_t> luminance;   ///< Y16 of every level of every texture, row-major, then
+                                          ///< one padding word (texels are read as 32-bit words)
+};
+
+/// Adds a texture's luminance pyramid; returns its slot, or -1 if the packet path cannot sample it
+/// (nearest filtering or nearest mip selection: those materials take the general path).
+int addGrayTexture(const scenes::Texture& texture, GrayTables* tables);
+
+/// False if the tables are too large for the kernel's 32-bit indices (then the renderer uses the
+/// general path for everything).
+bool grayTablesFitTheKernel(const GrayTables& tables);
+
+/// Lights in the packet path's form (gray intensities; directions towards the light, unit).
+struct GrayLights {
+  float ambient = 0;
+  std::vector<float> point_x, point_y, point_z, point_intensity;
+  std::vector<float> dir_x, dir_y, dir_z, dir_irradiance;
+};
+
+/// Linear luminance of a mip level's sRGB8 texels as Y16 (see the top of the file).
+void appendLuminance16(const std::vector<std::uint8_t>& rgba, std::vector<std::uint16_t>* out);
+
+/// Radiance (gray, linear) of the 16 lanes of a traced packet: out[l] = 0 for a miss. `footprint_rad`
+/// holds each lane's sample footprint. Lanes that hit a triangle with `general` set get out[l] = 0
+/// and their bit in *general_lanes; the caller shades those with the general path.
+/// Runs the AVX-512 kernel if this CPU has AVX-512F, the portable one otherwise.
+void shadeGrayPacket(const GrayTables& tables, const GrayLights& lights, const RTCRayHit16& rh,
+                     const float* footprint_rad, float* out, std::uint32_t* general_lanes);
+
+// The two kernels, for the tests that check they agree bit for bit. The AVX-512 one may be called
+// only if grayPacketAvx512Available() (in a build without it, it runs the portable one).
+void shadeGrayPacketScalar(const GrayTables& tables, const GrayLights& lights, const RTCRayHit16& rh,
+                           const float* footprint_rad, float* out, std::uint32_t* general_lanes);
+void shadeGrayPacketAvx512(const GrayTables& tables, const GrayLights& lights, const RTCRayHit16& rh,
+                           const float* footprint_rad, float* out, std::uint32_t* general_lanes);
+bool grayPacketAvx512Available();
+
+}  // namespace palsim::render::detail

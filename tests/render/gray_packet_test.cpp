@@ -1,0 +1,198 @@
+// The gray packet kernel (render/gray_packet.h): the AVX-512 and portable versions agree bit for bit,
+// and both equal the general shading formula computed independently in double precision with
+// scenes::Texture::sample, to the precision of the 16-bit luminance pyramid.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "render/gray_packet.h"
+#include "scenes/texture.h"
+
+namespace palsim {
+namespace {
+
+using render::detail::GrayLights;
+using render::detail::GrayTables;
+using render::detail::GrayTri;
+using render::detail::kPacketLanes;
+
+// Random sRGB texture of odd and even sizes (odd sizes exercise the 3-tap mip filter).
+scenes::Texture randomTexture(std::mt19937& rng, int w, int h, scenes::Sampler sampler) {
+  std::vector<std::uint8_t> rgba(size_t(w) * size_t(h) * 4);
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (auto& b : rgba) b = std::uint8_t(byte(rng));
+  return scenes::Texture("random", w, h, std::move(rgba), sampler);
+}
+
+struct Fixture {
+  std::vector<scenes::Texture> textures;  // textures[k] has slot k + 1
+  GrayTables tables;
+  GrayLights lights;
+};
+
+Fixture makeFixture(std::mt19937& rng) {
+  Fixture f;
+  using scenes::WrapMode;
+  scenes::Sampler repeat, clamp, mirror, flat;
+  clamp.wrap_s = WrapMode::kClampToEdge;
+  clamp.wrap_t = WrapMode::kMirroredRepeat;
+  mirror.wrap_s = WrapMode::kMirroredRepeat;
+  mirror.wrap_t = WrapMode::kClampToEdge;
+  flat.mipmaps = false;
+  f.textures.push_back(randomTexture(rng, 64, 32, repeat));
+  f.textures.push_back(randomTexture(rng, 37, 23, clamp));
+  f.textures.push_back(randomTexture(rng, 5, 128, mirror));
+  f.textures.push_back(randomTexture(rng, 16, 16, flat));
+  for (size_t k = 0; k < f.textures.size(); ++k)
+    EXPECT_EQ(render::detail::addGrayTexture(f.textures[k], &f.tables), int(k) + 1);
+  scenes::Sampler nearest;
+  nearest.min_filter = scenes::FilterMode::kNearest;
+  EXPECT_EQ(render::detail::addGrayTexture(randomTexture(rng, 4, 4, nearest), &f.tables), -1);
+  EXPECT_TRUE(render::detail::grayTablesFitTheKernel(f.tables));
+
+  // Two meshes (Embree geometry ids 0 and 1) of 50 triangles each.
+  std::uniform_real_distribution<float> uni(-1, 1);
+  std::uniform_int_distribution<int> slot(0, int(f.textures.size()));
+  f.tables.tri_offset = {1, 51};
+  for (int t = 0; t < 100; ++t) {
+    GrayTri r;
+    Eigen::Vector3f n(uni(rng), uni(rng), uni(rng));
+    n.normalize();
+    for (int k = 0; k < 3; ++k) r.n[k] = n(k);
+    r.albedo = 0.5f + 0.5f * uni(rng);
+    r.emission = t % 7 == 0 ? 0.3f : 0.f;
+    r.texture = slot(rng);
+    r.general = t % 13 == 5;
+    r.texels_per_m = r.texture ? 200.f * (1.5f + uni(rng)) : 0.f;
+    for (float& c : r.uv) c = 3 * uni(rng);  // several periods, negative coordinates too
+    if (t == 17) r.uv[0] = 3e9f;             // beyond float's integer precision: wraps to 0
+    f.tables.tris.push_back(r);
+  }
+  f.lights.ambient = 0.3f;
+  f.lights.point_x = {0.5f, -2.f};
+  f.lights.point_y = {0.2f, 1.f};
+  f.lights.point_z = {2.5f, 0.5f};
+  f.lights.point_intensity = {1.5f, 0.7f};
+  f.lights.dir_x = {0.f};
+  f.lights.dir_y = {0.6f};
+  f.lights.dir_z = {0.8f};
+  f.lights.dir_irradiance = {0.4f};
+  return f;
+}
+
+// A traced packet as Embree leaves it: some misses, hits with barycentrics inside the triangle.
+void randomPacket(std::mt19937& rng, RTCRayHit16* rh, float* footprint) {
+  std::uniform_real_distribution<float> uni(-1, 1), unit(0, 1);
+  std::memset(rh, 0, sizeof(*rh));
+  for (int l = 0; l < kPacketLanes; ++l) {
+    const bool miss = unit(rng) < 0.15f;
+    const unsigned geom = unit(rng) < 0.5f ? 0 : 1;
+    rh->hit.geomID[l] = miss ? RTC_INVALID_GEOMETRY_ID : geom;
+    rh->hit.primID[l] = unsigned(unit(rng) * 49.99f);
+    float u = unit(rng), v = unit(rng);
+    if (u + v > 1) u = 1 - u, v = 1 - v;
+    rh->hit.u[l] = u;
+    rh->hit.v[l] = v;
+    Eigen::Vector3f d(uni(rng), uni(rng), uni(rng));
+    d.normalize();
+    rh->ray.org_x[l] = uni(rng);
+    rh->ray.org_y[l] = uni(rng);
+    rh->ray.org_z[l] = 1 + uni(rng);
+    rh->ray.dir_x[l] = d.x();
+    rh->ray.dir_y[l] = d.y();
+    rh->ray.dir_z[l] = d.z();
+    rh->ray.tfar[l] = miss ? std::numeric_limits<float>::infinity() : 0.2f + 10 * unit(rng);
+    // From magnification (lod < 0) to beyond the last level.
+    footprint[l] = std::pow(10.f, -5.f + 4.f * unit(rng));
+  }
+}
+
+// The formula, in double: albedo Y(texture at uv, lod) (ambient + sum Lambert) + emission.
+// *scale = albedo x irradiance, what multiplies the texture's luminance.
+double reference(const Fixture& f, const RTCRayHit16& rh, const float* footprint, int l, double* scale) {
+  *scale = 0;
+  if (rh.hit.geomID[l] == RTC_INVALID_GEOMETRY_ID) return 0;
+  const GrayTri& T = f.tables.tris[f.tables.tri_offset[rh.hit.geomID[l]] + rh.hit.primID[l]];
+  if (T.general) return 0;
+  const Eigen::Vector3d d(rh.ray.dir_x[l], rh.ray.dir_y[l], rh.ray.dir_z[l]);
+  const double t = rh.ray.tfar[l];
+  const Eigen::Vector3d p = Eigen::Vector3d(rh.ray.org_x[l], rh.ray.org_y[l], rh.ray.org_z[l]) + t * d;
+  Eigen::Vector3d n(T.n[0], T.n[1], T.n[2]);
+  double c = n.dot(d);
+  if (c > 0) n = -n;
+  c = std::max(std::abs(c), 0.05);
+  double irr = f.lights.ambient;
+  for (size_t j = 0; j < f.lights.point_x.size(); ++j) {
+    const Eigen::Vector3d to = Eigen::Vector3d(f.lights.point_x[j], f.lights.point_y[j], f.lights.point_z[j]) - p;
+    const double ndl = n.dot(to.normalized());
+    if (ndl > 0) irr += f.lights.point_intensity[j] * ndl / to.squaredNorm();
+  }
+  const double ndl = n.dot(Eigen::Vector3d(f.lights.dir_x[0], f.lights.dir_y[0], f.lights.dir_z[0]));
+  if (ndl > 0) irr += f.lights.dir_irradiance[0] * ndl;
+  double y = 1;
+  if (T.texture != 0) {
+    // The kernel's float UV (same operations), so both sample exactly the same coordinate.
+    const float bu = rh.hit.u[l], bv = rh.hit.v[l], bw = 1.f - bu - bv;
+    const Eigen::Vector2f uv(bw * T.uv[0] + bu * T.uv[2] + bv * T.uv[4], bw * T.uv[1] + bu * T.uv[3] + bv * T.uv[5]);
+    const double texels = t * footprint[l] * T.texels_per_m * std::sqrt(1 / c);
+    const Eigen::Vector4f rgba = f.textures[T.texture - 1].sample(uv, float(std::log2(texels)));
+    y = 0.2126 * rgba.x() + 0.7152 * rgba.y() + 0.0722 * rgba.z();
+  }
+  *scale = T.albedo * irr;
+  return T.albedo * y * irr + T.emission;
+}
+
+TEST(GrayPacket, PortableKernelEqualsTheFormula) {
+  std::mt19937 rng(7);
+  const Fixture f = makeFixture(rng);
+  RTCRayHit16 rh;
+  alignas(64) float footprint[kPacketLanes], out[kPacketLanes];
+  double max_err = 0;
+  long textured = 0;
+  for (int k = 0; k < 20000; ++k) {
+    randomPacket(rng, &rh, footprint);
+    std::uint32_t general = 0;
+    render::detail::shadeGrayPacketScalar(f.tables, f.lights, rh, footprint, out, &general);
+    for (int l = 0; l < kPacketLanes; ++l) {
+      const bool hit = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID;
+      const GrayTri& T = f.tables.tris[hit ? f.tables.tri_offset[rh.hit.geomID[l]] + rh.hit.primID[l] : 0];
+      ASSERT_EQ((general >> l) & 1u, hit && T.general ? 1u : 0u) << "lane " << l;
+      double scale = 0;
+      const double ref = reference(f, rh, footprint, l, &scale);
+      // Y16 rounds each texel's luminance by at most 2^-16 (so does any blend of texels), times
+      // albedo x irradiance; float arithmetic adds a few 1e-7 relative.
+      const double tol = scale * std::ldexp(1.0, -16) + 2e-6 * std::abs(ref) + 1e-7;
+      if (scale > 0) max_err = std::max(max_err, std::abs(out[l] - ref) / scale);
+      ASSERT_NEAR(out[l], ref, tol) << "packet " << k << " lane " << l << " texture " << T.texture;
+      textured += hit && T.texture != 0;
+    }
+  }
+  EXPECT_GT(textured, 100000);
+  std::printf("portable kernel vs formula: max |error| / (albedo x irradiance) = %.3g (Y16 bound %.3g), %ld "
+              "textured lanes\n",
+              max_err, std::ldexp(1.0, -16), textured);
+}
+
+TEST(GrayPacket, Avx512KernelEqualsThePortableOneBitForBit) {
+  if (!render::detail::grayPacketAvx512Available()) GTEST_SKIP() << "this CPU has no AVX-512F";
+  std::mt19937 rng(11);
+  const Fixture f = makeFixture(rng);
+  RTCRayHit16 rh;
+  alignas(64) float footprint[kPacketLanes], a[kPacketLanes], b[kPacketLanes];
+  for (int k = 0; k < 50000; ++k) {
+    randomPacket(rng, &rh, footprint);
+    std::uint32_t ga = 0, gb = 0;
+    render::detail::shadeGrayPacketScalar(f.tables, f.lights, rh, footprint, a, &ga);
+    render::detail::shadeGrayPacketAvx512(f.tables, f.lights, rh, footprint, b, &gb);
+    ASSERT_EQ(ga, gb) << "packet " << k;
+    for (int l = 0; l < kPacketLanes; ++l)
+      ASSERT_EQ(std::memcmp(&a[l], &b[l], sizeof(float)), 0)
+          << "packet " << k << " lane " << l << ": " << a[l] << " vs " << b[l];
+  }
+}
+
+}  // namespace
+}  // namespace palsim
