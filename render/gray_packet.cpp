@@ -90,7 +90,26 @@ inline float bilinearValue(const std::uint16_t* Y, std::int32_t i00, std::int32_
   return top + ay * (bottom - top);
 }
 
+// The cache lines of both rows of both levels' bilinear taps (the right-hand texels are nearly
+// always on the same lines).
+inline void prefetchTexels(const std::uint16_t* Y, const GrayPacketState& st) {
+  for (int l = 0; l < K; ++l) {
+    if (!((st.shade_lanes >> l) & 1u)) continue;
+    __builtin_prefetch(Y + st.taps[0][l]);
+    __builtin_prefetch(Y + st.taps[2][l]);
+    __builtin_prefetch(Y + st.taps[4][l]);
+    __builtin_prefetch(Y + st.taps[6][l]);
+  }
+}
+
 }  // namespace
+
+void prefetchGrayRecords(const GrayTables& tb, const RTCRayHit16& rh) {
+  for (int l = 0; l < K; ++l) {
+    const unsigned g = rh.hit.geomID[l];
+    if (g != RTC_INVALID_GEOMETRY_ID) __builtin_prefetch(tb.tris.data() + tb.tri_offset[g] + rh.hit.primID[l]);
+  }
+}
 
 GrayTables::GrayTables() {
   textures.assign(1, GrayTexture{});  // slot 0: 1x1 white, for untextured triangles
@@ -112,7 +131,7 @@ int addGrayTexture(const scenes::Texture& tex, GrayTables* tables) {
   gt.last_level = smp.mipmaps ? tex.levelCount() - 1 : 0;
   gt.wrap_s = wrap(smp.wrap_s);
   gt.wrap_t = wrap(smp.wrap_t);
-  std::vector<std::uint16_t>& Y = tables->luminance;
+  HugePageVector<std::uint16_t>& Y = tables->luminance;
   Y.pop_back();  // the padding word stays last
   for (int k = 0; k <= gt.last_level; ++k) {
     GrayLevel lv;
@@ -132,7 +151,7 @@ bool grayTablesFitTheKernel(const GrayTables& tables) {
   return tables.tris.size() < (size_t(1) << 27) && tables.luminance.size() < (size_t(1) << 31);
 }
 
-void appendLuminance16(const std::vector<std::uint8_t>& rgba, std::vector<std::uint16_t>* out) {
+void appendLuminance16(const std::vector<std::uint8_t>& rgba, HugePageVector<std::uint16_t>* out) {
   // Per channel, the weighted linear value in units of 2^-15: Y16 = round(wr[r] + wg[g] + wb[b]).
   double wr[256], wg[256], wb[256];
   for (int i = 0; i < 256; ++i) {
@@ -149,8 +168,8 @@ void appendLuminance16(const std::vector<std::uint8_t>& rgba, std::vector<std::u
   }
 }
 
-void shadeGrayPacketScalar(const GrayTables& tb, const GrayLights& lt, const RTCRayHit16& rh,
-                           const float* footprint_rad, float* out, std::uint32_t* general_lanes) {
+void prepareGrayPacketScalar(const GrayTables& tb, const GrayLights& lt, const RTCRayHit16& rh,
+                             const float* footprint_rad, GrayPacketState* st) {
   alignas(64) std::int32_t tri[K];
   alignas(64) float nx[K], ny[K], nz[K], px[K], py[K], pz[K], inv_cos[K], irr[K];
   // Raw pointers, loaded once: loads of the vectors' members inside a loop would keep it scalar.
@@ -227,36 +246,48 @@ void shadeGrayPacketScalar(const GrayTables& tb, const GrayLights& lt, const RTC
     lev0[l] = X.first_level + l0;
     lev1[l] = X.first_level + l0 + (blend ? 1 : 0);
   }
-  alignas(64) std::int32_t a00[K], a10[K], a01[K], a11[K], b00[K], b10[K], b01[K], b11[K];
-  alignas(64) float aax[K], aay[K], bax[K], bay[K];
   for (int l = 0; l < K; ++l) {
     const Bilinear a = bilinearTaps(levels[lev0[l]], u[l], v[l], ws[l], wt[l]);
     const Bilinear b = bilinearTaps(levels[lev1[l]], u[l], v[l], ws[l], wt[l]);
-    a00[l] = a.i00;
-    a10[l] = a.i10;
-    a01[l] = a.i01;
-    a11[l] = a.i11;
-    aax[l] = a.ax;
-    aay[l] = a.ay;
-    b00[l] = b.i00;
-    b10[l] = b.i10;
-    b01[l] = b.i01;
-    b11[l] = b.i11;
-    bax[l] = b.ax;
-    bay[l] = b.ay;
+    st->taps[0][l] = a.i00;
+    st->taps[1][l] = a.i10;
+    st->taps[2][l] = a.i01;
+    st->taps[3][l] = a.i11;
+    st->taps[4][l] = b.i00;
+    st->taps[5][l] = b.i10;
+    st->taps[6][l] = b.i01;
+    st->taps[7][l] = b.i11;
+    st->ax[0][l] = a.ax;
+    st->ay[0][l] = a.ay;
+    st->ax[1][l] = b.ax;
+    st->ay[1][l] = b.ay;
+    st->frac[l] = frac[l];
   }
-  std::uint32_t general = 0;
+  std::uint32_t general = 0, shade = 0;
   for (int l = 0; l < K; ++l) {
-    const float a = bilinearValue(Y, a00[l], a10[l], a01[l], a11[l], aax[l], aay[l]);
-    const float b = bilinearValue(Y, b00[l], b10[l], b01[l], b11[l], bax[l], bay[l]);
-    const float y = ((1.f - frac[l]) * a + frac[l] * b) * (1.f / 32768.f);
     const GrayTri& T = tris[tri[l]];
-    const bool is_general = T.general != 0;
-    out[l] = is_general ? 0.f : T.albedo * y * irr[l] + T.emission;
-    general |= std::uint32_t(is_general) << l;
+    st->albedo[l] = T.albedo;
+    st->emission[l] = T.emission;
+    st->irradiance[l] = irr[l];
+    general |= std::uint32_t(T.general != 0) << l;
+    shade |= std::uint32_t(tri[l] != 0 && T.general == 0) << l;
   }
-  for (int l = 0; l < K; ++l) out[l] = tri[l] != 0 ? out[l] : 0.f;
-  *general_lanes = general;
+  st->general_lanes = general;
+  st->shade_lanes = shade;
+  prefetchTexels(Y, *st);
+}
+
+void finishGrayPacketScalar(const GrayTables& tb, const GrayPacketState& st, float* out) {
+  const std::uint16_t* Y = tb.luminance.data();
+  for (int l = 0; l < K; ++l) {
+    const float a = bilinearValue(Y, st.taps[0][l], st.taps[1][l], st.taps[2][l], st.taps[3][l], st.ax[0][l],
+                                  st.ay[0][l]);
+    const float b = bilinearValue(Y, st.taps[4][l], st.taps[5][l], st.taps[6][l], st.taps[7][l], st.ax[1][l],
+                                  st.ay[1][l]);
+    const float y = ((1.f - st.frac[l]) * a + st.frac[l] * b) * (1.f / 32768.f);
+    const float L = st.albedo[l] * y * st.irradiance[l] + st.emission[l];
+    out[l] = (st.shade_lanes >> l) & 1u ? L : 0.f;
+  }
 }
 
 
@@ -348,29 +379,41 @@ PALSIM_AVX512 __m512i wrapIndex16(__m512i i, __m512i n, __m512i mode) {
   return select3I(mode, r, c, m);
 }
 
-// Bilinear Y16 value of one level (record index `level`) at reduced coordinates.
-PALSIM_AVX512 __m512 bilinear16(const GrayLevel* levels, const std::uint16_t* Y, __m512i level, __m512 u,
-                                __m512 v, __m512i ws, __m512i wt) {
+// Texel indices and weights of a bilinear lookup of one level (record index `level`) at reduced
+// coordinates, stored into taps[0..3], ax, ay.
+PALSIM_AVX512 void taps16(const GrayLevel* levels, __m512i level, __m512 u, __m512 v, __m512i ws, __m512i wt,
+                          std::int32_t (*taps)[kPacketLanes], float* ax, float* ay) {
   const __m512i offset = gatherI<4>(levels, level, 0);
   const __m512i width = gatherI<4>(levels, level, 1);
   const __m512i height = gatherI<4>(levels, level, 2);
   const __m512 s = _mm512_sub_ps(_mm512_mul_ps(u, _mm512_cvtepi32_ps(width)), splat(0.5f));
   const __m512 t = _mm512_sub_ps(_mm512_mul_ps(v, _mm512_cvtepi32_ps(height)), splat(0.5f));
   const __m512i xi = floorToInt16(s), yi = floorToInt16(t);
-  const __m512 ax = _mm512_sub_ps(s, _mm512_cvtepi32_ps(xi));
-  const __m512 ay = _mm512_sub_ps(t, _mm512_cvtepi32_ps(yi));
+  _mm512_store_ps(ax, _mm512_sub_ps(s, _mm512_cvtepi32_ps(xi)));
+  _mm512_store_ps(ay, _mm512_sub_ps(t, _mm512_cvtepi32_ps(yi)));
   const __m512i one = splatI(1);
   const __m512i x0 = wrapIndex16(xi, width, ws), x1 = wrapIndex16(_mm512_add_epi32(xi, one), width, ws);
   const __m512i r0 = _mm512_add_epi32(offset, _mm512_mullo_epi32(wrapIndex16(yi, height, wt), width));
   const __m512i r1 =
       _mm512_add_epi32(offset, _mm512_mullo_epi32(wrapIndex16(_mm512_add_epi32(yi, one), height, wt), width));
-  // 16-bit texels: 32-bit gathers at a 2-byte scale, low halves kept (the array has 1 element of
-  // padding, so the last texel's upper half is readable).
-  const __m512i lo = splatI(0xffff);
-  const __m512 c00 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_i32gather_epi32(_mm512_add_epi32(r0, x0), Y, 2), lo));
-  const __m512 c10 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_i32gather_epi32(_mm512_add_epi32(r0, x1), Y, 2), lo));
-  const __m512 c01 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_i32gather_epi32(_mm512_add_epi32(r1, x0), Y, 2), lo));
-  const __m512 c11 = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_i32gather_epi32(_mm512_add_epi32(r1, x1), Y, 2), lo));
+  _mm512_store_si512(taps[0], _mm512_add_epi32(r0, x0));
+  _mm512_store_si512(taps[1], _mm512_add_epi32(r0, x1));
+  _mm512_store_si512(taps[2], _mm512_add_epi32(r1, x0));
+  _mm512_store_si512(taps[3], _mm512_add_epi32(r1, x1));
+}
+
+PALSIM_AVX512 __m512 texel16(const std::uint16_t* Y, const std::int32_t* index) {
+  const __m512i word = _mm512_i32gather_epi32(_mm512_load_si512(index), Y, 2);
+  return _mm512_cvtepi32_ps(_mm512_and_si512(word, splatI(0xffff)));
+}
+
+// Bilinear Y16 value from stored taps. 16-bit texels: 32-bit gathers at a 2-byte scale, low halves
+// kept (the array ends with a padding word, so the last texel's upper half is readable).
+PALSIM_AVX512 __m512 value16(const std::uint16_t* Y, const std::int32_t (*taps)[kPacketLanes], const float* ax_in,
+                             const float* ay_in) {
+  const __m512 c00 = texel16(Y, taps[0]), c10 = texel16(Y, taps[1]);
+  const __m512 c01 = texel16(Y, taps[2]), c11 = texel16(Y, taps[3]);
+  const __m512 ax = _mm512_load_ps(ax_in), ay = _mm512_load_ps(ay_in);
   const __m512 top = _mm512_add_ps(c00, _mm512_mul_ps(ax, _mm512_sub_ps(c10, c00)));
   const __m512 bottom = _mm512_add_ps(c01, _mm512_mul_ps(ax, _mm512_sub_ps(c11, c01)));
   return _mm512_add_ps(top, _mm512_mul_ps(ay, _mm512_sub_ps(bottom, top)));
@@ -386,9 +429,9 @@ PALSIM_AVX512 __m512 dot3(__m512 ax, __m512 ay, __m512 az, __m512 bx, __m512 by,
 }
 }  // namespace
 
-__attribute__((target("avx512f"))) void shadeGrayPacketAvx512(const GrayTables& tb, const GrayLights& lt,
-                                                               const RTCRayHit16& rh, const float* footprint_rad,
-                                                               float* out, std::uint32_t* general_lanes) {
+__attribute__((target("avx512f"))) void prepareGrayPacketAvx512(const GrayTables& tb, const GrayLights& lt,
+                                                                 const RTCRayHit16& rh, const float* footprint_rad,
+                                                                 GrayPacketState* st) {
   const GrayTri* tris = tb.tris.data();
   const __m512i geom = _mm512_loadu_si512(rh.hit.geomID);
   const __mmask16 hit = _mm512_cmpneq_epi32_mask(geom, splatI(-1));
@@ -451,16 +494,29 @@ __attribute__((target("avx512f"))) void shadeGrayPacketAvx512(const GrayTables& 
   const __m512 frac = _mm512_maskz_sub_ps(blend, lc, _mm512_cvtepi32_ps(l0));
   const __m512i lev0 = _mm512_add_epi32(first_level, l0);
   const __m512i lev1 = _mm512_mask_add_epi32(lev0, blend, lev0, splatI(1));
+  _mm512_store_ps(st->frac, frac);
+  taps16(tb.levels.data(), lev0, u, v, ws, wt, st->taps, st->ax[0], st->ay[0]);
+  taps16(tb.levels.data(), lev1, u, v, ws, wt, st->taps + 4, st->ax[1], st->ay[1]);
+  const __mmask16 general = _mm512_cmpneq_epi32_mask(gatherI<16>(tris, tri, 13), _mm512_setzero_si512());
+  _mm512_store_ps(st->albedo, gatherF<16>(tris, tri, 3));
+  _mm512_store_ps(st->emission, gatherF<16>(tris, tri, 4));
+  _mm512_store_ps(st->irradiance, irr);
+  st->general_lanes = std::uint32_t(general);
+  st->shade_lanes = std::uint32_t(valid & ~general);
+  prefetchTexels(tb.luminance.data(), *st);
+}
+
+__attribute__((target("avx512f"))) void finishGrayPacketAvx512(const GrayTables& tb, const GrayPacketState& st,
+                                                                float* out) {
   const std::uint16_t* Y = tb.luminance.data();
-  const __m512 a = bilinear16(tb.levels.data(), Y, lev0, u, v, ws, wt);
-  const __m512 b = bilinear16(tb.levels.data(), Y, lev1, u, v, ws, wt);
+  const __m512 a = value16(Y, st.taps, st.ax[0], st.ay[0]);
+  const __m512 b = value16(Y, st.taps + 4, st.ax[1], st.ay[1]);
+  const __m512 frac = _mm512_load_ps(st.frac);
   const __m512 y = _mm512_mul_ps(
       _mm512_add_ps(_mm512_mul_ps(_mm512_sub_ps(splat(1.f), frac), a), _mm512_mul_ps(frac, b)), splat(1.f / 32768.f));
-  const __mmask16 general = _mm512_cmpneq_epi32_mask(gatherI<16>(tris, tri, 13), _mm512_setzero_si512());
-  const __m512 L = _mm512_add_ps(_mm512_mul_ps(_mm512_mul_ps(gatherF<16>(tris, tri, 3), y), irr),
-                                 gatherF<16>(tris, tri, 4));
-  _mm512_storeu_ps(out, _mm512_maskz_mov_ps(static_cast<__mmask16>(valid & ~general), L));
-  *general_lanes = std::uint32_t(general);
+  const __m512 L = _mm512_add_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_load_ps(st.albedo), y), _mm512_load_ps(st.irradiance)),
+                                 _mm512_load_ps(st.emission));
+  _mm512_storeu_ps(out, _mm512_maskz_mov_ps(static_cast<__mmask16>(st.shade_lanes), L));
 }
 #pragma GCC diagnostic pop
 #endif
@@ -475,16 +531,32 @@ bool grayPacketAvx512Available() {
 }
 
 #if !defined(PALSIM_HAVE_AVX512_PACKET)
-void shadeGrayPacketAvx512(const GrayTables& tb, const GrayLights& lt, const RTCRayHit16& rh,
-                           const float* footprint_rad, float* out, std::uint32_t* general_lanes) {
-  shadeGrayPacketScalar(tb, lt, rh, footprint_rad, out, general_lanes);
+void prepareGrayPacketAvx512(const GrayTables& tb, const GrayLights& lt, const RTCRayHit16& rh,
+                             const float* footprint_rad, GrayPacketState* state) {
+  prepareGrayPacketScalar(tb, lt, rh, footprint_rad, state);
+}
+void finishGrayPacketAvx512(const GrayTables& tb, const GrayPacketState& state, float* out) {
+  finishGrayPacketScalar(tb, state, out);
 }
 #endif
 
+void prepareGrayPacket(const GrayTables& tb, const GrayLights& lt, const RTCRayHit16& rh, const float* footprint_rad,
+                       GrayPacketState* state) {
+  if (grayPacketAvx512Available()) return prepareGrayPacketAvx512(tb, lt, rh, footprint_rad, state);
+  prepareGrayPacketScalar(tb, lt, rh, footprint_rad, state);
+}
+
+void finishGrayPacket(const GrayTables& tb, const GrayPacketState& state, float* out) {
+  if (grayPacketAvx512Available()) return finishGrayPacketAvx512(tb, state, out);
+  finishGrayPacketScalar(tb, state, out);
+}
+
 void shadeGrayPacket(const GrayTables& tb, const GrayLights& lt, const RTCRayHit16& rh, const float* footprint_rad,
                      float* out, std::uint32_t* general_lanes) {
-  if (grayPacketAvx512Available()) return shadeGrayPacketAvx512(tb, lt, rh, footprint_rad, out, general_lanes);
-  shadeGrayPacketScalar(tb, lt, rh, footprint_rad, out, general_lanes);
+  GrayPacketState state;
+  prepareGrayPacket(tb, lt, rh, footprint_rad, &state);
+  finishGrayPacket(tb, state, out);
+  *general_lanes = state.general_lanes;
 }
 
 }  // namespace palsim::render::detail

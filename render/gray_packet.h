@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/huge_page_allocator.h"
 #include "scenes/scene.h"
 
 namespace palsim::render::detail {
@@ -51,10 +52,10 @@ struct GrayLevel {
 struct GrayTables {
   GrayTables();  ///< the dummy triangle, the white texture and the padding word only
   std::vector<std::uint32_t> tri_offset;  ///< per Embree geometry id: index of its first GrayTri
-  std::vector<GrayTri> tris;              ///< [0] is a dummy that misses read
+  HugePageVector<GrayTri> tris;           ///< [0] is a dummy that misses read (huge pages: read at random)
   std::vector<GrayTexture> textures;      ///< [0] is the 1x1 white texture of untextured triangles
   std::vector<GrayLevel> levels;
-  std::vector<std::uint16_t> luminance;   ///< Y16 of every level of every texture, row-major, then
+  HugePageVector<std::uint16_t> luminance;  ///< Y16 of every level of every texture, row-major, then
                                           ///< one padding word (texels are read as 32-bit words)
 };
 
@@ -74,21 +75,43 @@ struct GrayLights {
 };
 
 /// Linear luminance of a mip level's sRGB8 texels as Y16 (see the top of the file).
-void appendLuminance16(const std::vector<std::uint8_t>& rgba, std::vector<std::uint16_t>* out);
+void appendLuminance16(const std::vector<std::uint8_t>& rgba, HugePageVector<std::uint16_t>* out);
 
 /// Radiance (gray, linear) of the 16 lanes of a traced packet: out[l] = 0 for a miss. `footprint_rad`
 /// holds each lane's sample footprint. Lanes that hit a triangle with `general` set get out[l] = 0
 /// and their bit in *general_lanes; the caller shades those with the general path.
-/// Runs the AVX-512 kernel if this CPU has AVX-512F, the portable one otherwise.
+/// A packet between the two halves of its shading: everything but the texel values, whose cache
+/// lines the first half has asked for (software prefetch), so that work in between (tracing the
+/// next packets) hides the memory latency.
+struct alignas(64) GrayPacketState {
+  std::int32_t taps[8][kPacketLanes];  ///< texel indices: 4 of the finer level, 4 of the coarser
+  float ax[2][kPacketLanes], ay[2][kPacketLanes];  ///< bilinear weights of the two levels
+  float frac[kPacketLanes];                        ///< weight of the coarser level
+  float albedo[kPacketLanes], irradiance[kPacketLanes], emission[kPacketLanes];
+  std::uint32_t shade_lanes = 0;    ///< lanes whose radiance the second half computes
+  std::uint32_t general_lanes = 0;  ///< hit lanes left to the general path
+};
+
+/// First half: triangle records, lighting, level of detail, texel indices; prefetches the texels.
+void prepareGrayPacket(const GrayTables& tables, const GrayLights& lights, const RTCRayHit16& rh,
+                       const float* footprint_rad, GrayPacketState* state);
+/// Second half: out[l] = radiance of lane l (0 for misses and general lanes).
+void finishGrayPacket(const GrayTables& tables, const GrayPacketState& state, float* out);
+/// Asks for the cache lines of the triangle records a traced packet hit (before prepareGrayPacket).
+void prefetchGrayRecords(const GrayTables& tables, const RTCRayHit16& rh);
+
+/// Both halves at once. Runs the AVX-512 kernel if this CPU has AVX-512F, the portable one otherwise.
 void shadeGrayPacket(const GrayTables& tables, const GrayLights& lights, const RTCRayHit16& rh,
                      const float* footprint_rad, float* out, std::uint32_t* general_lanes);
 
 // The two kernels, for the tests that check they agree bit for bit. The AVX-512 one may be called
 // only if grayPacketAvx512Available() (in a build without it, it runs the portable one).
-void shadeGrayPacketScalar(const GrayTables& tables, const GrayLights& lights, const RTCRayHit16& rh,
-                           const float* footprint_rad, float* out, std::uint32_t* general_lanes);
-void shadeGrayPacketAvx512(const GrayTables& tables, const GrayLights& lights, const RTCRayHit16& rh,
-                           const float* footprint_rad, float* out, std::uint32_t* general_lanes);
+void prepareGrayPacketScalar(const GrayTables& tables, const GrayLights& lights, const RTCRayHit16& rh,
+                             const float* footprint_rad, GrayPacketState* state);
+void finishGrayPacketScalar(const GrayTables& tables, const GrayPacketState& state, float* out);
+void prepareGrayPacketAvx512(const GrayTables& tables, const GrayLights& lights, const RTCRayHit16& rh,
+                             const float* footprint_rad, GrayPacketState* state);
+void finishGrayPacketAvx512(const GrayTables& tables, const GrayPacketState& state, float* out);
 bool grayPacketAvx512Available();
 
 }  // namespace palsim::render::detail

@@ -379,22 +379,36 @@ struct alignas(64) Packet {
   std::uint32_t pixel[kPacket];  // pixel slot inside the chunk
 };
 
-void setRay(Packet& pk, int lane, const Eigen::Vector3f& o, const Eigen::Vector3f& d) {
+// The fields Embree reads but never writes, set once per packet buffer.
+void initPacket(Packet& pk) {
+  for (int l = 0; l < kPacket; ++l) {
+    pk.rh.ray.tnear[l] = 0;
+    pk.rh.ray.mask[l] = 0xffffffffu;
+    pk.rh.ray.flags[l] = 0;
+    pk.rh.ray.time[l] = 0;
+    pk.rh.ray.id[l] = l;
+    pk.rh.hit.instID[0][l] = RTC_INVALID_GEOMETRY_ID;
+  }
+}
+
+// One ray of a packet initialized by initPacket.
+inline void setRay(Packet& pk, int lane, const Eigen::Vector3f& o, const Eigen::Vector3f& d) {
   pk.rh.ray.org_x[lane] = o.x();
   pk.rh.ray.org_y[lane] = o.y();
   pk.rh.ray.org_z[lane] = o.z();
   pk.rh.ray.dir_x[lane] = d.x();
   pk.rh.ray.dir_y[lane] = d.y();
   pk.rh.ray.dir_z[lane] = d.z();
-  pk.rh.ray.tnear[lane] = 0;
   pk.rh.ray.tfar[lane] = kInf;
-  pk.rh.ray.mask[lane] = 0xffffffffu;
-  pk.rh.ray.flags[lane] = 0;
-  pk.rh.ray.time[lane] = 0;
-  pk.rh.ray.id[lane] = lane;
   pk.rh.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
-  pk.rh.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
   pk.valid[lane] = -1;
+}
+
+inline Eigen::Vector3f rayOrigin(const Packet& pk, int l) {
+  return {pk.rh.ray.org_x[l], pk.rh.ray.org_y[l], pk.rh.ray.org_z[l]};
+}
+inline Eigen::Vector3f rayDirection(const Packet& pk, int l) {
+  return {pk.rh.ray.dir_x[l], pk.rh.ray.dir_y[l], pk.rh.ray.dir_z[l]};
 }
 
 void clearLanes(Packet& pk, int from) {
@@ -492,8 +506,18 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   // every run, whatever ranges the partitioner hands out. That matters: a ray through an edge shared
   // by two triangles may report either one depending on its packet's traversal order, so packets
   // made from scheduling-dependent ranges would change a few pixels from run to run.
-  constexpr size_t kChunkPixels = 64;
+  constexpr size_t kChunkPixels = 256;
   const size_t chunks = (rays.pixel_count + kChunkPixels - 1) / kChunkPixels;
+  // The packet path is a software pipeline over the packets of a chunk, three in flight: packet k is
+  // traced (and its triangle records prefetched), packet k - 1 prepared (its texels prefetched) and
+  // packet k - 2 finished, so the memory latency of records and texels hides behind the tracing.
+  constexpr int kSlots = 3;
+  struct Slot {
+    Packet pk;  // Embree leaves the rays' origins and directions as they were set
+    alignas(64) float footprint[kPacket];
+    int lanes = 0;
+    detail::GrayPacketState state;
+  };
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, chunks),
       [&](const tbb::blocked_range<size_t>& r) {
@@ -502,7 +526,8 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
         ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // camera rays in 8x8 tiles
         std::array<Eigen::Vector3f, kChunkPixels> acc;  // linear RGB per pixel (general path)
         std::array<float, kChunkPixels> acc_gray;        // linear gray per pixel (packet path)
-        Packet pk;
+        std::array<Slot, kSlots> slots;
+        for (Slot& sl : slots) initPacket(sl.pk);
         for (size_t chunk = r.begin(); chunk < r.end(); ++chunk) {
           const size_t p0 = chunk * kChunkPixels;
           const size_t np = std::min(kChunkPixels, rays.pixel_count - p0);
@@ -529,34 +554,51 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
               out->triangle_id[idx] = g.rh.hit.primID[lane];
             }
           };
-          // Radiance samples, (pixel, sample, blur) in order, filled into packets of 16 lanes.
-          Eigen::Vector3f dirs[kPacket], orgs[kPacket];
-          alignas(64) float lane_footprint[kPacket];
-          int lanes = 0;
-          auto shadeLane = [&](int l) {
+          auto shadeLane = [&](const Slot& sl, int l) {
+            const Packet& pk = sl.pk;
             return im.shade(rtc, pk.rh.hit.geomID[l], pk.rh.hit.primID[l], pk.rh.hit.u[l], pk.rh.hit.v[l],
-                            pk.rh.ray.tfar[l], orgs[l], dirs[l], lane_footprint[l], sh);
+                            pk.rh.ray.tfar[l], rayOrigin(pk, l), rayDirection(pk, l), sl.footprint[l], sh);
           };
-          auto flush = [&] {
-            clearLanes(pk, lanes);
-            rtcIntersect16(pk.valid, rtc, &ctx, &pk.rh);
+          auto trace = [&](Slot& sl) {
+            clearLanes(sl.pk, sl.lanes);
+            rtcIntersect16(sl.pk.valid, rtc, &ctx, &sl.pk.rh);
+            if (packets) detail::prefetchGrayRecords(im.gray_tables, sl.pk.rh);
+          };
+          auto prepare = [&](Slot& sl) {
+            detail::prepareGrayPacket(im.gray_tables, im.gray_lights, sl.pk.rh, sl.footprint, &sl.state);
+          };
+          auto finish = [&](Slot& sl) {
+            const Packet& pk = sl.pk;
             if (packets) {
               alignas(64) float radiance[kPacket];
-              std::uint32_t general = 0;
-              detail::shadeGrayPacket(im.gray_tables, im.gray_lights, pk.rh, lane_footprint, radiance, &general);
-              for (int l = 0; l < lanes; ++l) acc_gray[pk.pixel[l]] += radiance[l];
-              for (; general != 0; general &= general - 1) {  // lanes of materials the packet path leaves
-                const int l = __builtin_ctz(general);
-                if (l < lanes) acc_gray[pk.pixel[l]] += luma(shadeLane(l));
+              detail::finishGrayPacket(im.gray_tables, sl.state, radiance);
+              for (int l = 0; l < sl.lanes; ++l) acc_gray[pk.pixel[l]] += radiance[l];
+              for (std::uint32_t g = sl.state.general_lanes; g != 0; g &= g - 1) {  // materials left to
+                const int l = __builtin_ctz(g);                                       // the general path
+                if (l < sl.lanes) acc_gray[pk.pixel[l]] += luma(shadeLane(sl, l));
               }
             }
-            for (int l = 0; l < lanes; ++l) {
-              if (!packets && pk.rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID) acc[pk.pixel[l]] += shadeLane(l);
+            for (int l = 0; l < sl.lanes; ++l) {
+              if (!packets && pk.rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID) acc[pk.pixel[l]] += shadeLane(sl, l);
               if (reuse_samples_for_geometry && want_geometry)
-                writeGeometry(p0 + pk.pixel[l], pk, l, dirs[l]);
+                writeGeometry(p0 + pk.pixel[l], pk, l, rayDirection(pk, l));
             }
-            lanes = 0;
           };
+          // Radiance samples, (pixel, sample, blur) in order, filled into packets of 16 lanes.
+          size_t filled = 0;  // packets traced so far in this chunk
+          auto submit = [&] {
+            Slot& sl = slots[filled % kSlots];
+            trace(sl);
+            if (!packets) {
+              finish(sl);
+            } else {
+              if (filled >= 1) prepare(slots[(filled - 1) % kSlots]);
+              if (filled >= 2) finish(slots[(filled - 2) % kSlots]);
+            }
+            ++filled;
+          };
+          Slot* cur = &slots[0];
+          cur->lanes = 0;
           for (size_t i = 0; i < np; ++i) {
             const size_t pix = p0 + i;
             const size_t pose0 = size_t(rays.time_slot[pix]) * blur;
@@ -564,16 +606,25 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
               const size_t sample = pix * rays.spp + si;
               for (int bj = 0; bj < blur; ++bj) {
                 const Eigen::Matrix3f& R = im.R_world_cam[pose0 + bj];
-                dirs[lanes] = R * rays.direction[sample];
-                orgs[lanes] = R * rays.origin[sample] + im.p_world_cam[pose0 + bj];
-                setRay(pk, lanes, orgs[lanes], dirs[lanes]);
-                pk.pixel[lanes] = std::uint32_t(i);
-                lane_footprint[lanes] = rays.footprint_rad[sample];
-                if (++lanes == kPacket) flush();
+                const int l = cur->lanes;
+                setRay(cur->pk, l, R * rays.origin[sample] + im.p_world_cam[pose0 + bj], R * rays.direction[sample]);
+                cur->pk.pixel[l] = std::uint32_t(i);
+                cur->footprint[l] = rays.footprint_rad[sample];
+                if (++cur->lanes == kPacket) {
+                  submit();
+                  cur = &slots[filled % kSlots];
+                  cur->lanes = 0;
+                }
               }
             }
           }
-          if (lanes > 0) flush();
+          if (cur->lanes > 0) submit();
+          if (packets) {  // drain the pipeline
+            if (filled >= 1) prepare(slots[(filled - 1) % kSlots]);
+            if (filled >= 2) finish(slots[(filled - 2) % kSlots]);
+            if (filled >= 1) finish(slots[(filled - 1) % kSlots]);
+          }
+          Packet& pk = slots[0].pk;
           // Geometry along the pixel-centre rays at each row's time.
           if (!reuse_samples_for_geometry && want_geometry) {
             for (size_t q0 = 0; q0 < np; q0 += kPacket) {
@@ -640,6 +691,7 @@ std::size_t Renderer::traceOnly(const RayView& rays, const Eigen::Isometry3d& T_
     rtcInitIntersectContext(&ctx);
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     Packet pk;
+    initPacket(pk);
     std::size_t local = 0;
     for (size_t k0 = r.begin(); k0 < r.end(); k0 += kPacket) {
       const int lanes = int(std::min<size_t>(kPacket, r.end() - k0));

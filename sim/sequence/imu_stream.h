@@ -8,10 +8,14 @@
 
 #include "sim/imu/imu_model.h"
 #include "sim/sequence/config.h"
-#include "sim/sequence/huge_page_allocator.h"
+#include "common/huge_page_allocator.h"
 #include "trajectories/spline.h"
 
 namespace palsim::sequence {
+
+/// A per-sample array of a sequence (huge pages: see common/huge_page_allocator.h).
+template <class T>
+using SampleVector = HugePageVector<T>;
 
 struct ImuStream {
   SampleVector<imu::ImuMeasurement> measured;  ///< what the noise model reads (imu0/data.csv)

@@ -145,6 +145,20 @@ double reference(const Fixture& f, const RTCRayHit16& rh, const float* footprint
   return T.albedo * y * irr + T.emission;
 }
 
+// Both halves of one kernel.
+void shadeScalar(const Fixture& f, const RTCRayHit16& rh, const float* footprint, float* out, std::uint32_t* general) {
+  render::detail::GrayPacketState st;
+  render::detail::prepareGrayPacketScalar(f.tables, f.lights, rh, footprint, &st);
+  render::detail::finishGrayPacketScalar(f.tables, st, out);
+  *general = st.general_lanes;
+}
+void shadeAvx512(const Fixture& f, const RTCRayHit16& rh, const float* footprint, float* out, std::uint32_t* general) {
+  render::detail::GrayPacketState st;
+  render::detail::prepareGrayPacketAvx512(f.tables, f.lights, rh, footprint, &st);
+  render::detail::finishGrayPacketAvx512(f.tables, st, out);
+  *general = st.general_lanes;
+}
+
 TEST(GrayPacket, PortableKernelEqualsTheFormula) {
   std::mt19937 rng(7);
   const Fixture f = makeFixture(rng);
@@ -155,7 +169,7 @@ TEST(GrayPacket, PortableKernelEqualsTheFormula) {
   for (int k = 0; k < 20000; ++k) {
     randomPacket(rng, &rh, footprint);
     std::uint32_t general = 0;
-    render::detail::shadeGrayPacketScalar(f.tables, f.lights, rh, footprint, out, &general);
+    shadeScalar(f, rh, footprint, out, &general);
     for (int l = 0; l < kPacketLanes; ++l) {
       const bool hit = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID;
       const GrayTri& T = f.tables.tris[hit ? f.tables.tri_offset[rh.hit.geomID[l]] + rh.hit.primID[l] : 0];
@@ -185,8 +199,8 @@ TEST(GrayPacket, Avx512KernelEqualsThePortableOneBitForBit) {
   for (int k = 0; k < 50000; ++k) {
     randomPacket(rng, &rh, footprint);
     std::uint32_t ga = 0, gb = 0;
-    render::detail::shadeGrayPacketScalar(f.tables, f.lights, rh, footprint, a, &ga);
-    render::detail::shadeGrayPacketAvx512(f.tables, f.lights, rh, footprint, b, &gb);
+    shadeScalar(f, rh, footprint, a, &ga);
+    shadeAvx512(f, rh, footprint, b, &gb);
     ASSERT_EQ(ga, gb) << "packet " << k;
     for (int l = 0; l < kPacketLanes; ++l)
       ASSERT_EQ(std::memcmp(&a[l], &b[l], sizeof(float)), 0)

@@ -1,7 +1,9 @@
-// An allocator for the long per-sample arrays of a sequence (an hour of IMU at 200 Hz is ~230 MB):
-// blocks of 2 MB and more are 2 MB aligned and marked for transparent huge pages (madvise), so
-// filling them costs one page fault per 2 MB instead of per 4 kB. Measured on the one-hour
-// --imu-only run: IMU + ground-truth sampling 1.47 s with 4 kB pages, 0.63 s with huge pages.
+// An allocator for large arrays: blocks of 2 MB and more are 2 MB aligned and marked for
+// transparent huge pages (madvise), so filling them costs one page fault per 2 MB instead of per
+// 4 kB, and random reads miss the TLB far less. Used by the long per-sample arrays of a sequence (an
+// hour of IMU at 200 Hz is ~230 MB; IMU + ground-truth sampling 1.47 s with 4 kB pages, 0.63 s with
+// huge pages) and by the renderer's texture pyramids and triangle records (read at random).
+// Header-only and a leaf: any module may include it (common/ includes nothing of palsim).
 #pragma once
 
 #include <sys/mman.h>
@@ -11,7 +13,7 @@
 #include <new>
 #include <vector>
 
-namespace palsim::sequence {
+namespace palsim {
 
 template <class T>
 struct HugePageAllocator {
@@ -45,8 +47,8 @@ struct HugePageAllocator {
   }
 };
 
-/// A per-sample array of a sequence.
+/// A std::vector on huge pages.
 template <class T>
-using SampleVector = std::vector<T, HugePageAllocator<T>>;
+using HugePageVector = std::vector<T, HugePageAllocator<T>>;
 
-}  // namespace palsim::sequence
+}  // namespace palsim
