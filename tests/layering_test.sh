@@ -28,6 +28,8 @@ check "vio/ must not include render/, scenes/, trajectories/ or sim/sequence/" \
 check "the foundation (sim/camera, sim/imu, sim/io) must not include the modules above it" \
   "${inc}(render|scenes|trajectories|vio|sim/sequence|tools)/" sim/camera sim/imu sim/io sim/rosbag
 check "render/ must not include sim/ (it casts the rays it is handed)" "${inc}sim/" render
+check "common/ is a leaf: it must not include any palsim module" \
+  "${inc}(common|render|scenes|trajectories|vio|sim|tools)/" common
 check "trajectories/ must not include render/, scenes/, sim/sequence/, vio/ or tools/" \
   "${inc}(render|scenes|sim/sequence|vio|tools)/" trajectories
 # Files outside render/ (and outside build/, .git/):
