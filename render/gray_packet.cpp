@@ -11,6 +11,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #if defined(__GNUC__) && defined(__x86_64__)
 #include <immintrin.h>
@@ -539,6 +540,94 @@ void finishGrayPacketAvx512(const GrayTables& tb, const GrayPacketState& state, 
   finishGrayPacketScalar(tb, state, out);
 }
 #endif
+
+namespace {
+void setRotatedRaysScalar(const float* R, const float* p, const float* o, const float* d, int n, RTCRayHit16* rh,
+                          int* valid) {
+  for (int l = 0; l < K; ++l) {
+    const bool on = l < n;
+    const float* a = o + 3 * (on ? l : 0);
+    const float* b = d + 3 * (on ? l : 0);
+    rh->ray.org_x[l] = (R[0] * a[0] + R[1] * a[1]) + R[2] * a[2] + p[0];
+    rh->ray.org_y[l] = (R[3] * a[0] + R[4] * a[1]) + R[5] * a[2] + p[1];
+    rh->ray.org_z[l] = (R[6] * a[0] + R[7] * a[1]) + R[8] * a[2] + p[2];
+    rh->ray.dir_x[l] = (R[0] * b[0] + R[1] * b[1]) + R[2] * b[2];
+    rh->ray.dir_y[l] = (R[3] * b[0] + R[4] * b[1]) + R[5] * b[2];
+    rh->ray.dir_z[l] = (R[6] * b[0] + R[7] * b[1]) + R[8] * b[2];
+    rh->ray.tfar[l] = std::numeric_limits<float>::infinity();
+    rh->hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+    valid[l] = on ? -1 : 0;
+  }
+}
+
+#if defined(PALSIM_HAVE_AVX512_PACKET)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+struct DeinterleaveTables {
+  alignas(64) std::int32_t index[3][2][16];
+};
+constexpr DeinterleaveTables makeDeinterleave() {
+  DeinterleaveTables t{};
+  for (int c = 0; c < 3; ++c)
+    for (int j = 0; j < 16; ++j) {
+      const int src = 3 * j + c;
+      t.index[c][0][j] = src < 32 ? src : 0;
+      t.index[c][1][j] = src < 32 ? j : 16 + (src - 32);
+    }
+  return t;
+}
+alignas(64) constexpr DeinterleaveTables kDeinterleaveTables = makeDeinterleave();
+constexpr const auto& kDeinterleave = kDeinterleaveTables.index;
+
+// 16 packed xyz triples (48 floats) -> x, y, z vectors.
+__attribute__((target("avx512f"), always_inline)) inline void deinterleave16(const float* xyz, __m512* x, __m512* y,
+                                                                             __m512* z) {
+  const __m512 a = _mm512_loadu_ps(xyz), b = _mm512_loadu_ps(xyz + 16), c = _mm512_loadu_ps(xyz + 32);
+  // Element i of the 48 floats: i < 16 in a, < 32 in b, else c; x_j = 3j, y_j = 3j + 1, z_j = 3j + 2.
+  // Pass 1 picks from (a, b) with indices 0..31, pass 2 from (pass 1, c): j keeps, 16 + k takes c[k].
+  const auto& ix_ab = kDeinterleave[0][0];
+  const auto& ix_c = kDeinterleave[0][1];
+  const auto& iy_ab = kDeinterleave[1][0];
+  const auto& iy_c = kDeinterleave[1][1];
+  const auto& iz_ab = kDeinterleave[2][0];
+  const auto& iz_c = kDeinterleave[2][1];
+  *x = _mm512_permutex2var_ps(_mm512_permutex2var_ps(a, _mm512_load_si512(ix_ab), b), _mm512_load_si512(ix_c), c);
+  *y = _mm512_permutex2var_ps(_mm512_permutex2var_ps(a, _mm512_load_si512(iy_ab), b), _mm512_load_si512(iy_c), c);
+  *z = _mm512_permutex2var_ps(_mm512_permutex2var_ps(a, _mm512_load_si512(iz_ab), b), _mm512_load_si512(iz_c), c);
+}
+
+__attribute__((target("avx512f"), always_inline)) inline __m512 row3(const float* r, __m512 x, __m512 y, __m512 z) {
+  return _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(r[0]), x), _mm512_mul_ps(_mm512_set1_ps(r[1]), y)),
+                       _mm512_mul_ps(_mm512_set1_ps(r[2]), z));
+}
+
+__attribute__((target("avx512f"))) void setRotatedRaysAvx512(const float* R, const float* p, const float* o,
+                                                              const float* d, RTCRayHit16* rh, int* valid) {
+  __m512 x, y, z;
+  deinterleave16(o, &x, &y, &z);
+  _mm512_storeu_ps(rh->ray.org_x, _mm512_add_ps(row3(R, x, y, z), _mm512_set1_ps(p[0])));
+  _mm512_storeu_ps(rh->ray.org_y, _mm512_add_ps(row3(R + 3, x, y, z), _mm512_set1_ps(p[1])));
+  _mm512_storeu_ps(rh->ray.org_z, _mm512_add_ps(row3(R + 6, x, y, z), _mm512_set1_ps(p[2])));
+  deinterleave16(d, &x, &y, &z);
+  _mm512_storeu_ps(rh->ray.dir_x, row3(R, x, y, z));
+  _mm512_storeu_ps(rh->ray.dir_y, row3(R + 3, x, y, z));
+  _mm512_storeu_ps(rh->ray.dir_z, row3(R + 6, x, y, z));
+  _mm512_storeu_ps(rh->ray.tfar, _mm512_set1_ps(std::numeric_limits<float>::infinity()));
+  _mm512_storeu_si512(rh->hit.geomID, _mm512_set1_epi32(-1));
+  _mm512_storeu_si512(valid, _mm512_set1_epi32(-1));
+}
+#pragma GCC diagnostic pop
+#endif
+}  // namespace
+
+void setRotatedRays(const float* R, const float* p, const float* o, const float* d, int n, RTCRayHit16* rh,
+                    int* valid) {
+#if defined(PALSIM_HAVE_AVX512_PACKET)
+  if (n == K && grayPacketAvx512Available()) return setRotatedRaysAvx512(R, p, o, d, rh, valid);
+#endif
+  setRotatedRaysScalar(R, p, o, d, n, rh, valid);
+}
 
 void prepareGrayPacket(const GrayTables& tb, const GrayLights& lt, const RTCRayHit16& rh, const float* footprint_rad,
                        GrayPacketState* state) {

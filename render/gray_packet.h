@@ -114,4 +114,11 @@ void prepareGrayPacketAvx512(const GrayTables& tables, const GrayLights& lights,
 void finishGrayPacketAvx512(const GrayTables& tables, const GrayPacketState& state, float* out);
 bool grayPacketAvx512Available();
 
+/// Ray setup of a packet for n <= 16 consecutive samples seen from one pose: origins R o_i + p and
+/// directions R d_i into rh (tfar = inf, no hit), valid[l] = -1 for l < n and 0 above. Each output
+/// is (R(k,0) a_x + R(k,1) a_y) + R(k,2) a_z (+ p_k), the same bits in the AVX-512 and portable
+/// versions. The fields Embree never writes (tnear, mask, flags, time, id, instID) are left as set.
+void setRotatedRays(const float* R_rowmajor, const float* p, const float* origin_xyz, const float* direction_xyz,
+                    int n, RTCRayHit16* rh, int* valid);
+
 }  // namespace palsim::render::detail

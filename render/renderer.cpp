@@ -518,6 +518,12 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
     int lanes = 0;
     detail::GrayPacketState state;
   };
+  // One pose for every sample (global shutter, no motion blur): the ray setup is vectorized.
+  const bool one_pose = blur == 1 && rays.slot_count == 1;
+  std::array<float, 9> R_row;
+  std::array<float, 3> p_one;
+  for (int i = 0; i < 9; ++i) R_row[i] = im.R_world_cam[0](i / 3, i % 3);
+  for (int i = 0; i < 3; ++i) p_one[i] = im.p_world_cam[0](i);
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, chunks),
       [&](const tbb::blocked_range<size_t>& r) {
@@ -599,21 +605,38 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
           };
           Slot* cur = &slots[0];
           cur->lanes = 0;
-          for (size_t i = 0; i < np; ++i) {
-            const size_t pix = p0 + i;
-            const size_t pose0 = size_t(rays.time_slot[pix]) * blur;
-            for (int si = 0; si < rays.spp; ++si) {
-              const size_t sample = pix * rays.spp + si;
-              for (int bj = 0; bj < blur; ++bj) {
-                const Eigen::Matrix3f& R = im.R_world_cam[pose0 + bj];
-                const int l = cur->lanes;
-                setRay(cur->pk, l, R * rays.origin[sample] + im.p_world_cam[pose0 + bj], R * rays.direction[sample]);
-                cur->pk.pixel[l] = std::uint32_t(i);
-                cur->footprint[l] = rays.footprint_rad[sample];
-                if (++cur->lanes == kPacket) {
-                  submit();
-                  cur = &slots[filled % kSlots];
-                  cur->lanes = 0;
+          if (one_pose) {  // global shutter, no blur: 16 consecutive samples per packet, one rotation
+            const size_t s0 = p0 * size_t(rays.spp), s1 = (p0 + np) * size_t(rays.spp);
+            for (size_t sample = s0; sample < s1; sample += kPacket) {
+              const int n = int(std::min<size_t>(kPacket, s1 - sample));
+              detail::setRotatedRays(R_row.data(), p_one.data(), rays.origin[sample].data(),
+                                     rays.direction[sample].data(), n, &cur->pk.rh, cur->pk.valid);
+              for (int l = 0; l < n; ++l) {
+                cur->pk.pixel[l] = std::uint32_t((sample + l) / size_t(rays.spp) - p0);
+                cur->footprint[l] = rays.footprint_rad[sample + l];
+              }
+              cur->lanes = n;
+              submit();
+              cur = &slots[filled % kSlots];
+              cur->lanes = 0;
+            }
+          } else {
+            for (size_t i = 0; i < np; ++i) {
+              const size_t pix = p0 + i;
+              const size_t pose0 = size_t(rays.time_slot[pix]) * blur;
+              for (int si = 0; si < rays.spp; ++si) {
+                const size_t sample = pix * rays.spp + si;
+                for (int bj = 0; bj < blur; ++bj) {
+                  const Eigen::Matrix3f& R = im.R_world_cam[pose0 + bj];
+                  const int l = cur->lanes;
+                  setRay(cur->pk, l, R * rays.origin[sample] + im.p_world_cam[pose0 + bj], R * rays.direction[sample]);
+                  cur->pk.pixel[l] = std::uint32_t(i);
+                  cur->footprint[l] = rays.footprint_rad[sample];
+                  if (++cur->lanes == kPacket) {
+                    submit();
+                    cur = &slots[filled % kSlots];
+                    cur->lanes = 0;
+                  }
                 }
               }
             }

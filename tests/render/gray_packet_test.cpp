@@ -3,6 +3,7 @@
 // scenes::Texture::sample, to the precision of the 16-bit luminance pyramid.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -205,6 +206,54 @@ TEST(GrayPacket, Avx512KernelEqualsThePortableOneBitForBit) {
     for (int l = 0; l < kPacketLanes; ++l)
       ASSERT_EQ(std::memcmp(&a[l], &b[l], sizeof(float)), 0)
           << "packet " << k << " lane " << l << ": " << a[l] << " vs " << b[l];
+  }
+}
+
+// The ray setup: the AVX-512 version gives the portable one's bits, and both equal R a (+ p) to
+// float rounding (three products and two or three sums: a few ulp).
+TEST(GrayPacket, RotatedRaysAgreeAndRotate) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> uni(-1, 1);
+  const Eigen::Matrix3f R = Eigen::AngleAxisf(0.7f, Eigen::Vector3f(0.3f, -0.5f, 0.8f).normalized()).toRotationMatrix();
+  const Eigen::Vector3f p(1.5f, -2.f, 0.25f);
+  float Rrow[9];
+  for (int i = 0; i < 9; ++i) Rrow[i] = R(i / 3, i % 3);
+  for (int k = 0; k < 2000; ++k) {
+    std::vector<Eigen::Vector3f> o(kPacketLanes), d(kPacketLanes);
+    for (int l = 0; l < kPacketLanes; ++l) {
+      o[l] = 0.01f * Eigen::Vector3f(uni(rng), uni(rng), uni(rng));
+      d[l] = Eigen::Vector3f(uni(rng), uni(rng), uni(rng)).normalized();
+    }
+    const int n = k % 5 == 0 ? 1 + k % kPacketLanes : kPacketLanes;
+    RTCRayHit16 a, b;
+    alignas(64) int va[kPacketLanes], vb[kPacketLanes];
+    std::memset(&a, 0, sizeof a);
+    std::memset(&b, 0, sizeof b);
+    render::detail::setRotatedRays(Rrow, p.data(), o[0].data(), d[0].data(), n, &a, va);
+    for (int l = 0; l < kPacketLanes; ++l) {
+      ASSERT_EQ(va[l], l < n ? -1 : 0);
+      if (l >= n) continue;
+      ASSERT_EQ(a.hit.geomID[l], RTC_INVALID_GEOMETRY_ID);
+      const Eigen::Vector3f wo = R * o[l] + p, wd = R * d[l];
+      EXPECT_NEAR(a.ray.org_x[l], wo.x(), 1e-6f);
+      EXPECT_NEAR(a.ray.org_y[l], wo.y(), 1e-6f);
+      EXPECT_NEAR(a.ray.org_z[l], wo.z(), 1e-6f);
+      EXPECT_NEAR(a.ray.dir_x[l], wd.x(), 1e-6f);
+      EXPECT_NEAR(a.ray.dir_y[l], wd.y(), 1e-6f);
+      EXPECT_NEAR(a.ray.dir_z[l], wd.z(), 1e-6f);
+    }
+    if (n == kPacketLanes && render::detail::grayPacketAvx512Available()) {
+      // A partial packet (n = 15) takes the portable path: its lanes must equal the AVX-512 ones.
+      render::detail::setRotatedRays(Rrow, p.data(), o[0].data(), d[0].data(), kPacketLanes - 1, &b, vb);
+      for (int l = 0; l + 1 < kPacketLanes; ++l) {
+        ASSERT_EQ(std::memcmp(&a.ray.org_x[l], &b.ray.org_x[l], 4), 0);
+        ASSERT_EQ(std::memcmp(&a.ray.org_y[l], &b.ray.org_y[l], 4), 0);
+        ASSERT_EQ(std::memcmp(&a.ray.org_z[l], &b.ray.org_z[l], 4), 0);
+        ASSERT_EQ(std::memcmp(&a.ray.dir_x[l], &b.ray.dir_x[l], 4), 0);
+        ASSERT_EQ(std::memcmp(&a.ray.dir_y[l], &b.ray.dir_y[l], 4), 0);
+        ASSERT_EQ(std::memcmp(&a.ray.dir_z[l], &b.ray.dir_z[l], 4), 0);
+      }
+    }
   }
 }
 
