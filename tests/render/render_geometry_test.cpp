@@ -377,17 +377,22 @@ TEST(RenderGeometry, OutputIsDeterministic) {
 namespace palsim {
 namespace {
 
-// The gray fast path (luminance pyramid, gray lights and factors) gives the luminance of the RGB
+// An n x n RGBA8 texture of random bytes (a 64-bit LCG, so the same on every platform).
+std::vector<std::uint8_t> noiseRgba(int n, std::uint64_t seed) {
+  std::vector<std::uint8_t> rgba(size_t(n) * size_t(n) * 4);
+  for (auto& b : rgba) {
+    seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+    b = std::uint8_t(seed >> 56);
+  }
+  return rgba;
+}
+
+// The gray packet path (luminance pyramids, gray lights and factors) gives the luminance of the RGB
 // path: each RGB channel rounds to 0.5 DN and the gray image to 0.5 DN, so |gray - Y(rgb)| <= 1 DN.
 // The scene is a randomly coloured, mip-mapped texture on a floor and a wall, seen at all distances.
 TEST(RenderShading, GrayFastPathEqualsTheLuminanceOfRgb) {
   scenes::Scene scene;
-  std::vector<std::uint8_t> rgba(256 * 256 * 4);
-  std::uint64_t x = 12345;
-  for (auto& b : rgba) {
-    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
-    b = std::uint8_t(x >> 56);
-  }
+  std::vector<std::uint8_t> rgba = noiseRgba(256, 12345);
   for (size_t i = 3; i < rgba.size(); i += 4) rgba[i] = 255;
   scene.textures.emplace_back("noise", 256, 256, rgba);
   scenes::Material m;
@@ -427,12 +432,7 @@ TEST(RenderShading, GrayFastPathEqualsTheLuminanceOfRgb) {
 // texture, nearest filtering) to the general path, lane by lane: still the luminance of RGB.
 TEST(RenderShading, GrayPacketsLeaveOtherMaterialsToTheGeneralPath) {
   scenes::Scene scene;
-  std::vector<std::uint8_t> rgba(64 * 64 * 4);
-  std::uint64_t x = 99;
-  for (auto& b : rgba) {
-    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
-    b = std::uint8_t(x >> 56);
-  }
+  const std::vector<std::uint8_t> rgba = noiseRgba(64, 99);
   scene.textures.emplace_back("noise", 64, 64, rgba);
   scenes::Sampler nearest;
   nearest.min_filter = nearest.mag_filter = scenes::FilterMode::kNearest;
