@@ -74,12 +74,13 @@ struct Bilinear {
   std::int32_t i00, i10, i01, i11;
   float ax, ay;
 };
-inline Bilinear bilinearTaps(const GrayLevel& L, float u, float v, std::int32_t ws, std::int32_t wt) {
-  const float s = u * float(L.width) - 0.5f, t = v * float(L.height) - 0.5f;
+inline Bilinear bilinearTaps(std::int32_t offset, std::int32_t width, std::int32_t height, float u, float v,
+                             std::int32_t ws, std::int32_t wt) {
+  const float s = u * float(width) - 0.5f, t = v * float(height) - 0.5f;
   const std::int32_t xi = floorToInt(s), yi = floorToInt(t);
-  const std::int32_t x0 = wrapIndex(xi, L.width, ws), x1 = wrapIndex(xi + 1, L.width, ws);
-  const std::int32_t r0 = L.offset + wrapIndex(yi, L.height, wt) * L.width;
-  const std::int32_t r1 = L.offset + wrapIndex(yi + 1, L.height, wt) * L.width;
+  const std::int32_t x0 = wrapIndex(xi, width, ws), x1 = wrapIndex(xi + 1, width, ws);
+  const std::int32_t r0 = offset + wrapIndex(yi, height, wt) * width;
+  const std::int32_t r1 = offset + wrapIndex(yi + 1, height, wt) * width;
   return {r0 + x0, r0 + x1, r1 + x0, r1 + x1, s - float(xi), t - float(yi)};
 }
 
@@ -113,10 +114,18 @@ void prefetchGrayRecords(const GrayTables& tb, const RTCRayHit16& rh) {
 }
 
 GrayTables::GrayTables() {
-  textures.assign(1, GrayTexture{});  // slot 0: 1x1 white, for untextured triangles
-  levels.assign(1, GrayLevel{});
+  // Slot 0: a 1x1 white texture (Y16 = 1.0), for untextured triangles.
+  slot_info.assign(1, 0);
+  slot_size.assign(1, 1 | (1 << 16));
+  level_offset.assign(kMaxGrayLevels, 0);
   luminance = {32768, 0};  // 1.0, and the padding word
   tris.assign(1, GrayTri{});
+}
+
+void bindGrayTexture(const GrayTables& tables, int slot, GrayTri* tri) {
+  tri->texture = slot;
+  tri->info = tables.slot_info[size_t(slot)];
+  tri->size = tables.slot_size[size_t(slot)];
 }
 
 int addGrayTexture(const scenes::Texture& tex, GrayTables* tables) {
@@ -124,27 +133,24 @@ int addGrayTexture(const scenes::Texture& tex, GrayTables* tables) {
   if (smp.mag_filter != scenes::FilterMode::kLinear || smp.min_filter != scenes::FilterMode::kLinear ||
       (smp.mipmaps && smp.mip_filter != scenes::FilterMode::kLinear))
     return -1;
+  const int last = smp.mipmaps ? tex.levelCount() - 1 : 0;
+  const int w = tex.width(), h = tex.height();
+  if (last >= kMaxGrayLevels || w >= 65536 || h >= 65536) return -1;
+  for (int k = 0; k <= last; ++k)  // the kernel derives level sizes by shifts
+    if (tex.levelWidth(k) != std::max(1, w >> k) || tex.levelHeight(k) != std::max(1, h >> k)) return -1;
   auto wrap = [](scenes::WrapMode m) {
     return m == scenes::WrapMode::kRepeat ? 0 : (m == scenes::WrapMode::kClampToEdge ? 1 : 2);
   };
-  GrayTexture gt;
-  gt.first_level = std::int32_t(tables->levels.size());
-  gt.last_level = smp.mipmaps ? tex.levelCount() - 1 : 0;
-  gt.wrap_s = wrap(smp.wrap_s);
-  gt.wrap_t = wrap(smp.wrap_t);
+  tables->slot_info.push_back(last | (wrap(smp.wrap_s) << 8) | (wrap(smp.wrap_t) << 16));
+  tables->slot_size.push_back(w | (h << 16));
   HugePageVector<std::uint16_t>& Y = tables->luminance;
   Y.pop_back();  // the padding word stays last
-  for (int k = 0; k <= gt.last_level; ++k) {
-    GrayLevel lv;
-    lv.offset = std::int32_t(std::min<size_t>(Y.size(), 0x7fffffff));  // checked by grayTablesFitTheKernel
-    lv.width = tex.levelWidth(k);
-    lv.height = tex.levelHeight(k);
-    tables->levels.push_back(lv);
-    appendLuminance16(tex.levelRgba(k), &Y);
+  for (int k = 0; k < kMaxGrayLevels; ++k) {
+    tables->level_offset.push_back(std::int32_t(std::min<size_t>(Y.size(), 0x7fffffff)));  // checked below
+    if (k <= last) appendLuminance16(tex.levelRgba(k), &Y);
   }
   Y.push_back(0);
-  tables->textures.push_back(gt);
-  return int(tables->textures.size()) - 1;
+  return int(tables->slot_info.size()) - 1;
 }
 
 bool grayTablesFitTheKernel(const GrayTables& tables) {
@@ -176,8 +182,7 @@ void prepareGrayPacketScalar(const GrayTables& tb, const GrayLights& lt, const R
   // Raw pointers, loaded once: loads of the vectors' members inside a loop would keep it scalar.
   const GrayTri* tris = tb.tris.data();
   const std::uint32_t* tri_offset = tb.tri_offset.data();
-  const GrayTexture* textures = tb.textures.data();
-  const GrayLevel* levels = tb.levels.data();
+  const std::int32_t* level_offset = tb.level_offset.data();
   const std::uint16_t* Y = tb.luminance.data();
 
   // Hit triangle (the dummy record 0 for a miss), normal facing the viewer, hit point.
@@ -228,28 +233,34 @@ void prepareGrayPacketScalar(const GrayTables& tb, const GrayLights& lt, const R
   // (level choice, texel indices, loads), so that no load sits behind a select: GCC would turn such
   // a select into a branch and give up vectorizing the loop.
   alignas(64) float u[K], v[K], frac[K];
-  alignas(64) std::int32_t lev0[K], lev1[K], ws[K], wt[K];
+  alignas(64) std::int32_t lev0[K], lev1[K], ws[K], wt[K], w0[K], h0[K], slot[K];
   for (int l = 0; l < K; ++l) {
     const GrayTri& T = tris[tri[l]];
-    const GrayTexture& X = textures[T.texture];
+    const std::int32_t last_level = T.info & 0xff;
+    ws[l] = (T.info >> 8) & 0xff;
+    wt[l] = (T.info >> 16) & 0xff;
+    w0[l] = T.size & 0xffff;
+    h0[l] = (T.size >> 16) & 0xffff;
+    slot[l] = T.texture;
     const float bu = rh.hit.u[l], bv = rh.hit.v[l], bw = 1.f - bu - bv;
-    u[l] = reduceCoord(bw * T.uv[0] + bu * T.uv[2] + bv * T.uv[4], X.wrap_s);
-    v[l] = reduceCoord(bw * T.uv[1] + bu * T.uv[3] + bv * T.uv[5], X.wrap_t);
-    ws[l] = X.wrap_s;
-    wt[l] = X.wrap_t;
+    u[l] = reduceCoord(bw * T.uv[0] + bu * T.uv[2] + bv * T.uv[4], ws[l]);
+    v[l] = reduceCoord(bw * T.uv[1] + bu * T.uv[3] + bv * T.uv[5], wt[l]);
     const float texels = rh.ray.tfar[l] * footprint_rad[l] * T.texels_per_m * std::sqrt(inv_cos[l]);
     const float lod = texels > 0.f ? log2Positive(texels) : -16.f;
-    const float last = float(X.last_level);
+    const float last = float(last_level);
     const float lc = lod > 0.f ? (lod < last ? lod : last) : 0.f;  // magnification: level 0
     const std::int32_t l0 = std::int32_t(lc);
-    const bool blend = l0 < X.last_level;
+    const bool blend = l0 < last_level;
     frac[l] = blend ? lc - float(l0) : 0.f;
-    lev0[l] = X.first_level + l0;
-    lev1[l] = X.first_level + l0 + (blend ? 1 : 0);
+    lev0[l] = l0;
+    lev1[l] = l0 + (blend ? 1 : 0);
   }
   for (int l = 0; l < K; ++l) {
-    const Bilinear a = bilinearTaps(levels[lev0[l]], u[l], v[l], ws[l], wt[l]);
-    const Bilinear b = bilinearTaps(levels[lev1[l]], u[l], v[l], ws[l], wt[l]);
+    const std::int32_t k0 = lev0[l], k1 = lev1[l];
+    const Bilinear a = bilinearTaps(level_offset[slot[l] * kMaxGrayLevels + k0], std::max(1, w0[l] >> k0),
+                                    std::max(1, h0[l] >> k0), u[l], v[l], ws[l], wt[l]);
+    const Bilinear b = bilinearTaps(level_offset[slot[l] * kMaxGrayLevels + k1], std::max(1, w0[l] >> k1),
+                                    std::max(1, h0[l] >> k1), u[l], v[l], ws[l], wt[l]);
     st->taps[0][l] = a.i00;
     st->taps[1][l] = a.i10;
     st->taps[2][l] = a.i01;
@@ -318,6 +329,12 @@ PALSIM_AVX512 __m512i gatherI(const void* base, __m512i index, int k) {
   const __m512i at = _mm512_add_epi32(_mm512_mullo_epi32(index, splatI(kStride)), splatI(k));
   return _mm512_i32gather_epi32(at, base, 4);
 }
+// base[index * stride + k + extra], extra per lane.
+template <int kStride>
+PALSIM_AVX512 __m512i gatherI(const void* base, __m512i index, int k, __m512i extra) {
+  const __m512i at = _mm512_add_epi32(_mm512_add_epi32(_mm512_mullo_epi32(index, splatI(kStride)), splatI(k)), extra);
+  return _mm512_i32gather_epi32(at, base, 4);
+}
 
 PALSIM_AVX512 __m512i floorToInt16(__m512 x) {
   const __m512i i = _mm512_cvttps_epi32(x);
@@ -382,11 +399,12 @@ PALSIM_AVX512 __m512i wrapIndex16(__m512i i, __m512i n, __m512i mode) {
 
 // Texel indices and weights of a bilinear lookup of one level (record index `level`) at reduced
 // coordinates, stored into taps[0..3], ax, ay.
-PALSIM_AVX512 void taps16(const GrayLevel* levels, __m512i level, __m512 u, __m512 v, __m512i ws, __m512i wt,
-                          std::int32_t (*taps)[kPacketLanes], float* ax, float* ay) {
-  const __m512i offset = gatherI<4>(levels, level, 0);
-  const __m512i width = gatherI<4>(levels, level, 1);
-  const __m512i height = gatherI<4>(levels, level, 2);
+PALSIM_AVX512 void taps16(const std::int32_t* level_offset, __m512i slot, __m512i level, __m512i w0, __m512i h0,
+                          __m512 u, __m512 v, __m512i ws, __m512i wt, std::int32_t (*taps)[kPacketLanes], float* ax,
+                          float* ay, std::uint32_t* adjacent) {
+  const __m512i offset = gatherI<kMaxGrayLevels>(level_offset, slot, 0, level);
+  const __m512i width = _mm512_max_epi32(_mm512_srlv_epi32(w0, level), splatI(1));
+  const __m512i height = _mm512_max_epi32(_mm512_srlv_epi32(h0, level), splatI(1));
   const __m512 s = _mm512_sub_ps(_mm512_mul_ps(u, _mm512_cvtepi32_ps(width)), splat(0.5f));
   const __m512 t = _mm512_sub_ps(_mm512_mul_ps(v, _mm512_cvtepi32_ps(height)), splat(0.5f));
   const __m512i xi = floorToInt16(s), yi = floorToInt16(t);
@@ -401,19 +419,27 @@ PALSIM_AVX512 void taps16(const GrayLevel* levels, __m512i level, __m512 u, __m5
   _mm512_store_si512(taps[1], _mm512_add_epi32(r0, x1));
   _mm512_store_si512(taps[2], _mm512_add_epi32(r1, x0));
   _mm512_store_si512(taps[3], _mm512_add_epi32(r1, x1));
+  *adjacent = _mm512_cmpeq_epi32_mask(x1, _mm512_add_epi32(x0, one));  // no wrap between the columns
 }
 
-PALSIM_AVX512 __m512 texel16(const std::uint16_t* Y, const std::int32_t* index) {
-  const __m512i word = _mm512_i32gather_epi32(_mm512_load_si512(index), Y, 2);
-  return _mm512_cvtepi32_ps(_mm512_and_si512(word, splatI(0xffff)));
-}
-
-// Bilinear Y16 value from stored taps. 16-bit texels: 32-bit gathers at a 2-byte scale, low halves
-// kept (the array ends with a padding word, so the last texel's upper half is readable).
+// Bilinear Y16 value from stored taps. 16-bit texels are read with 32-bit gathers at a 2-byte scale
+// (the array ends with a padding word, so the last texel's upper half is readable): the word at the
+// left-hand texel holds the right-hand one in its upper half unless the columns wrap, and only the
+// lanes that wrap read the right-hand texels on their own.
 PALSIM_AVX512 __m512 value16(const std::uint16_t* Y, const std::int32_t (*taps)[kPacketLanes], const float* ax_in,
-                             const float* ay_in) {
-  const __m512 c00 = texel16(Y, taps[0]), c10 = texel16(Y, taps[1]);
-  const __m512 c01 = texel16(Y, taps[2]), c11 = texel16(Y, taps[3]);
+                             const float* ay_in, std::uint32_t adjacent) {
+  const __m512i lo = splatI(0xffff);
+  const __m512i top_word = _mm512_i32gather_epi32(_mm512_load_si512(taps[0]), Y, 2);
+  const __m512i bottom_word = _mm512_i32gather_epi32(_mm512_load_si512(taps[2]), Y, 2);
+  __m512i right_top = _mm512_srli_epi32(top_word, 16), right_bottom = _mm512_srli_epi32(bottom_word, 16);
+  const __mmask16 wrap = static_cast<__mmask16>(~adjacent);
+  if (wrap != 0) {
+    right_top = _mm512_and_si512(_mm512_mask_i32gather_epi32(right_top, wrap, _mm512_load_si512(taps[1]), Y, 2), lo);
+    right_bottom =
+        _mm512_and_si512(_mm512_mask_i32gather_epi32(right_bottom, wrap, _mm512_load_si512(taps[3]), Y, 2), lo);
+  }
+  const __m512 c00 = _mm512_cvtepi32_ps(_mm512_and_si512(top_word, lo)), c10 = _mm512_cvtepi32_ps(right_top);
+  const __m512 c01 = _mm512_cvtepi32_ps(_mm512_and_si512(bottom_word, lo)), c11 = _mm512_cvtepi32_ps(right_bottom);
   const __m512 ax = _mm512_load_ps(ax_in), ay = _mm512_load_ps(ay_in);
   const __m512 top = _mm512_add_ps(c00, _mm512_mul_ps(ax, _mm512_sub_ps(c10, c00)));
   const __m512 bottom = _mm512_add_ps(c01, _mm512_mul_ps(ax, _mm512_sub_ps(c11, c01)));
@@ -471,11 +497,15 @@ __attribute__((target("avx512f"))) void prepareGrayPacketAvx512(const GrayTables
     irr = _mm512_add_ps(irr, _mm512_maskz_mul_ps(lit, splat(lt.dir_irradiance[j]), ndl));
   }
 
-  const __m512i tex = gatherI<16>(tris, tri, 12);
-  const __m512i first_level = gatherI<4>(tb.textures.data(), tex, 0);
-  const __m512i last_level = gatherI<4>(tb.textures.data(), tex, 1);
-  const __m512i ws = gatherI<4>(tb.textures.data(), tex, 2);
-  const __m512i wt = gatherI<4>(tb.textures.data(), tex, 3);
+  const __m512i slot = gatherI<16>(tris, tri, 12);
+  const __m512i info = gatherI<16>(tris, tri, 14);
+  const __m512i size = gatherI<16>(tris, tri, 15);
+  const __m512i byte = splatI(0xff), half = splatI(0xffff);
+  const __m512i last_level = _mm512_and_si512(info, byte);
+  const __m512i ws = _mm512_and_si512(_mm512_srli_epi32(info, 8), byte);
+  const __m512i wt = _mm512_and_si512(_mm512_srli_epi32(info, 16), byte);
+  const __m512i w0 = _mm512_and_si512(size, half);
+  const __m512i h0 = _mm512_and_si512(_mm512_srli_epi32(size, 16), half);
   const __m512 bu = _mm512_loadu_ps(rh.hit.u), bv = _mm512_loadu_ps(rh.hit.v);
   const __m512 bw = _mm512_sub_ps(_mm512_sub_ps(splat(1.f), bu), bv);
   const __m512 u = reduceCoord16(
@@ -493,11 +523,12 @@ __attribute__((target("avx512f"))) void prepareGrayPacketAvx512(const GrayTables
   const __m512i l0 = _mm512_cvttps_epi32(lc);
   const __mmask16 blend = _mm512_cmplt_epi32_mask(l0, last_level);
   const __m512 frac = _mm512_maskz_sub_ps(blend, lc, _mm512_cvtepi32_ps(l0));
-  const __m512i lev0 = _mm512_add_epi32(first_level, l0);
+  const __m512i lev0 = l0;
   const __m512i lev1 = _mm512_mask_add_epi32(lev0, blend, lev0, splatI(1));
   _mm512_store_ps(st->frac, frac);
-  taps16(tb.levels.data(), lev0, u, v, ws, wt, st->taps, st->ax[0], st->ay[0]);
-  taps16(tb.levels.data(), lev1, u, v, ws, wt, st->taps + 4, st->ax[1], st->ay[1]);
+  taps16(tb.level_offset.data(), slot, lev0, w0, h0, u, v, ws, wt, st->taps, st->ax[0], st->ay[0], &st->adjacent[0]);
+  taps16(tb.level_offset.data(), slot, lev1, w0, h0, u, v, ws, wt, st->taps + 4, st->ax[1], st->ay[1],
+         &st->adjacent[1]);
   const __mmask16 general = _mm512_cmpneq_epi32_mask(gatherI<16>(tris, tri, 13), _mm512_setzero_si512());
   _mm512_store_ps(st->albedo, gatherF<16>(tris, tri, 3));
   _mm512_store_ps(st->emission, gatherF<16>(tris, tri, 4));
@@ -510,8 +541,8 @@ __attribute__((target("avx512f"))) void prepareGrayPacketAvx512(const GrayTables
 __attribute__((target("avx512f"))) void finishGrayPacketAvx512(const GrayTables& tb, const GrayPacketState& st,
                                                                 float* out) {
   const std::uint16_t* Y = tb.luminance.data();
-  const __m512 a = value16(Y, st.taps, st.ax[0], st.ay[0]);
-  const __m512 b = value16(Y, st.taps + 4, st.ax[1], st.ay[1]);
+  const __m512 a = value16(Y, st.taps, st.ax[0], st.ay[0], st.adjacent[0]);
+  const __m512 b = value16(Y, st.taps + 4, st.ax[1], st.ay[1], st.adjacent[1]);
   const __m512 frac = _mm512_load_ps(st.frac);
   const __m512 y = _mm512_mul_ps(
       _mm512_add_ps(_mm512_mul_ps(_mm512_sub_ps(splat(1.f), frac), a), _mm512_mul_ps(frac, b)), splat(1.f / 32768.f));

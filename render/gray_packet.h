@@ -23,44 +23,43 @@ namespace palsim::render::detail {
 
 constexpr int kPacketLanes = 16;
 
-/// One triangle, as the gray packet path reads it: one cache line.
+constexpr int kMaxGrayLevels = 16;  ///< mip levels a texture may have on the packet path (32768^2)
+
+/// One triangle, as the gray packet path reads it: one cache line, texture facts included, so that
+/// the kernel reads nothing else before the texels but two level offsets.
 struct alignas(64) GrayTri {
   float n[3] = {0, 0, 1};      ///< unit geometric normal, world frame
   float albedo = 1;            ///< gray base colour factor
   float emission = 0;          ///< gray emissive factor (added after lighting)
   float texels_per_m = 0;      ///< level-0 texel density on the surface (0: untextured)
   float uv[6] = {0, 0, 0, 0, 0, 0};  ///< UVs of the three corners, texture transform applied
-  std::int32_t texture = 0;    ///< slot in GrayTables::textures (0: none, a 1x1 white texture)
+  std::int32_t texture = 0;    ///< slot (0: none, a 1x1 white texture); see bindGrayTexture
   std::int32_t general = 0;    ///< != 0: this triangle's material needs the general shading path
-  std::int32_t pad[2] = {0, 0};
+  std::int32_t info = 0;       ///< the slot's last level | wrap_s << 8 | wrap_t << 16 (0 repeat,
+                               ///< 1 clamp to edge, 2 mirrored repeat)
+  std::int32_t size = 1 | (1 << 16);  ///< the slot's level-0 width | height << 16
 };
 static_assert(sizeof(GrayTri) == 64, "one cache line per triangle");
 
-struct GrayTexture {
-  std::int32_t first_level = 0;  ///< index of level 0 in GrayTables::levels
-  std::int32_t last_level = 0;   ///< number of levels - 1
-  std::int32_t wrap_s = 0, wrap_t = 0;  ///< 0 repeat, 1 clamp to edge, 2 mirrored repeat
-};
-
-struct GrayLevel {
-  std::int32_t offset = 0;  ///< first texel in GrayTables::luminance
-  std::int32_t width = 1, height = 1;
-  std::int32_t pad = 0;
-};
-
-/// Built once per scene by the renderer; read-only while rendering.
+/// Built once per scene by the renderer; read-only while rendering. Level k of a slot has
+/// max(1, w >> k) x max(1, h >> k) texels (scenes::Texture's mip chain) starting at
+/// luminance[level_offset[slot * kMaxGrayLevels + k]].
 struct GrayTables {
   GrayTables();  ///< the dummy triangle, the white texture and the padding word only
   std::vector<std::uint32_t> tri_offset;  ///< per Embree geometry id: index of its first GrayTri
   HugePageVector<GrayTri> tris;           ///< [0] is a dummy that misses read (huge pages: read at random)
-  std::vector<GrayTexture> textures;      ///< [0] is the 1x1 white texture of untextured triangles
-  std::vector<GrayLevel> levels;
+  std::vector<std::int32_t> slot_info, slot_size;  ///< per slot: GrayTri::info and ::size
+  std::vector<std::int32_t> level_offset;         ///< kMaxGrayLevels per slot
   HugePageVector<std::uint16_t> luminance;  ///< Y16 of every level of every texture, row-major, then
-                                          ///< one padding word (texels are read as 32-bit words)
+                                            ///< one padding word (texels are read as 32-bit words)
 };
 
+/// Sets a record's texture slot and the slot's facts (GrayTri::info and ::size).
+void bindGrayTexture(const GrayTables& tables, int slot, GrayTri* tri);
+
 /// Adds a texture's luminance pyramid; returns its slot, or -1 if the packet path cannot sample it
-/// (nearest filtering or nearest mip selection: those materials take the general path).
+/// (nearest filtering or nearest mip selection, more than kMaxGrayLevels levels: those materials
+/// take the general path).
 int addGrayTexture(const scenes::Texture& texture, GrayTables* tables);
 
 /// False if the tables are too large for the kernel's 32-bit indices (then the renderer uses the
@@ -88,6 +87,8 @@ struct alignas(64) GrayPacketState {
   float ax[2][kPacketLanes], ay[2][kPacketLanes];  ///< bilinear weights of the two levels
   float frac[kPacketLanes];                        ///< weight of the coarser level
   float albedo[kPacketLanes], irradiance[kPacketLanes], emission[kPacketLanes];
+  std::uint32_t adjacent[2] = {0, 0};  ///< per level: lanes whose right-hand texels follow the left
+                                       ///< ones in memory (one 32-bit read gets both; AVX-512 only)
   std::uint32_t shade_lanes = 0;    ///< lanes whose radiance the second half computes
   std::uint32_t general_lanes = 0;  ///< hit lanes left to the general path
 };

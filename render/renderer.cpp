@@ -228,7 +228,7 @@ struct Renderer::Impl {
         for (int k = 0; k < 3; ++k) r.n[k] = md.normal[t](k);
         r.albedo = mat.base_color_factor.x();
         r.emission = mat.emissive_factor.x();
-        r.texture = slot;
+        detail::bindGrayTexture(g, slot, &r);
         r.general = general ? 1 : 0;
         if (slot != 0) {
           const MeshData::TriTexture& tt = md.base_tri[t];

@@ -65,7 +65,7 @@ Fixture makeFixture(std::mt19937& rng) {
     for (int k = 0; k < 3; ++k) r.n[k] = n(k);
     r.albedo = 0.5f + 0.5f * uni(rng);
     r.emission = t % 7 == 0 ? 0.3f : 0.f;
-    r.texture = slot(rng);
+    render::detail::bindGrayTexture(f.tables, slot(rng), &r);
     r.general = t % 13 == 5;
     r.texels_per_m = r.texture ? 200.f * (1.5f + uni(rng)) : 0.f;
     for (float& c : r.uv) c = 3 * uni(rng);  // several periods, negative coordinates too
