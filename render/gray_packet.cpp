@@ -93,15 +93,71 @@ inline float bilinearValue(const std::uint16_t* Y, std::int32_t i00, std::int32_
 }
 
 // The cache lines of both rows of both levels' bilinear taps (the right-hand texels are nearly
-// always on the same lines).
-inline void prefetchTexels(const std::uint16_t* Y, const GrayPacketState& st) {
-  for (int l = 0; l < K; ++l) {
-    if (!((st.shade_lanes >> l) & 1u)) continue;
-    __builtin_prefetch(Y + st.taps[0][l]);
-    __builtin_prefetch(Y + st.taps[2][l]);
-    __builtin_prefetch(Y + st.taps[4][l]);
-    __builtin_prefetch(Y + st.taps[6][l]);
+// always on the same lines), for the lanes in `lanes`.
+inline void prefetchTexels(const std::uint16_t* Y, const GrayLookup& q, std::uint32_t lanes) {
+  for (; lanes != 0; lanes &= lanes - 1) {
+    const int l = __builtin_ctz(lanes);
+    __builtin_prefetch(Y + q.taps[0][l]);
+    __builtin_prefetch(Y + q.taps[2][l]);
+    __builtin_prefetch(Y + q.taps[4][l]);
+    __builtin_prefetch(Y + q.taps[6][l]);
   }
+}
+
+// One trilinear lookup of 16 lanes up to the texel indices: level of detail from the footprint on
+// the surface, level choice, reduced coordinates, the taps of both levels. In stages (level choice,
+// then texel indices), so that no load sits behind a select: GCC would turn such a select into a
+// branch and give up vectorizing the loop.
+void lookupScalar(const std::int32_t* level_offset, const RTCRayHit16& rh, const float* footprint_rad,
+                  const float* inv_cos, const float (*uv)[K], const float* tpm, const std::int32_t* slot,
+                  const std::int32_t* info, const std::int32_t* size, GrayLookup* q) {
+  alignas(64) float u[K], v[K];
+  alignas(64) std::int32_t lev0[K], lev1[K], ws[K], wt[K], w0[K], h0[K];
+  for (int l = 0; l < K; ++l) {
+    const std::int32_t last_level = info[l] & 0xff;
+    ws[l] = (info[l] >> 8) & 0xff;
+    wt[l] = (info[l] >> 16) & 0xff;
+    w0[l] = size[l] & 0xffff;
+    h0[l] = (size[l] >> 16) & 0xffff;
+    const float bu = rh.hit.u[l], bv = rh.hit.v[l], bw = 1.f - bu - bv;
+    u[l] = reduceCoord(bw * uv[0][l] + bu * uv[2][l] + bv * uv[4][l], ws[l]);
+    v[l] = reduceCoord(bw * uv[1][l] + bu * uv[3][l] + bv * uv[5][l], wt[l]);
+    const float texels = rh.ray.tfar[l] * footprint_rad[l] * tpm[l] * std::sqrt(inv_cos[l]);
+    const float lod = texels > 0.f ? log2Positive(texels) : -16.f;
+    const float last = float(last_level);
+    const float lc = lod > 0.f ? (lod < last ? lod : last) : 0.f;  // magnification: level 0
+    const std::int32_t l0 = std::int32_t(lc);
+    const bool blend = l0 < last_level;
+    q->frac[l] = blend ? lc - float(l0) : 0.f;
+    lev0[l] = l0;
+    lev1[l] = l0 + (blend ? 1 : 0);
+  }
+  for (int l = 0; l < K; ++l) {
+    const std::int32_t k0 = lev0[l], k1 = lev1[l];
+    const Bilinear a = bilinearTaps(level_offset[slot[l] * kMaxGrayLevels + k0], std::max(1, w0[l] >> k0),
+                                    std::max(1, h0[l] >> k0), u[l], v[l], ws[l], wt[l]);
+    const Bilinear b = bilinearTaps(level_offset[slot[l] * kMaxGrayLevels + k1], std::max(1, w0[l] >> k1),
+                                    std::max(1, h0[l] >> k1), u[l], v[l], ws[l], wt[l]);
+    q->taps[0][l] = a.i00;
+    q->taps[1][l] = a.i10;
+    q->taps[2][l] = a.i01;
+    q->taps[3][l] = a.i11;
+    q->taps[4][l] = b.i00;
+    q->taps[5][l] = b.i10;
+    q->taps[6][l] = b.i01;
+    q->taps[7][l] = b.i11;
+    q->ax[0][l] = a.ax;
+    q->ay[0][l] = a.ay;
+    q->ax[1][l] = b.ax;
+    q->ay[1][l] = b.ay;
+  }
+}
+
+// The trilinear value of a lookup (Y16 units) for lane l.
+inline float lookupValue(const std::uint16_t* Y, const GrayLookup& q, int l) {
+  const float a = bilinearValue(Y, q.taps[0][l], q.taps[1][l], q.taps[2][l], q.taps[3][l], q.ax[0][l], q.ay[0][l]);
+  const float b = bilinearValue(Y, q.taps[4][l], q.taps[5][l], q.taps[6][l], q.taps[7][l], q.ax[1][l], q.ay[1][l]);
+  return (1.f - q.frac[l]) * a + q.frac[l] * b;
 }
 
 }  // namespace
@@ -120,16 +176,24 @@ GrayTables::GrayTables() {
   level_offset.assign(kMaxGrayLevels, 0);
   luminance = {32768, 0};  // 1.0, and the padding word
   tris.assign(1, GrayTri{});
+  emissive.assign(1, GrayEmissive{});
 }
 
 void bindGrayTexture(const GrayTables& tables, int slot, GrayTri* tri) {
   tri->texture = slot;
-  tri->info = tables.slot_info[size_t(slot)];
+  tri->info = tables.slot_info[size_t(slot)] | (tri->info & kGrayGeneral);
   tri->size = tables.slot_size[size_t(slot)];
 }
 
-int addGrayTexture(const scenes::Texture& tex, GrayTables* tables) {
+void bindGrayTexture(const GrayTables& tables, int slot, GrayEmissive* emissive) {
+  emissive->texture = slot;
+  emissive->info = tables.slot_info[size_t(slot)];
+  emissive->size = tables.slot_size[size_t(slot)];
+}
+
+int addGrayTexture(const scenes::Texture& tex, const Eigen::Vector3f& factor, GrayTables* tables) {
   const scenes::Sampler& smp = tex.sampler();
+  if (!((factor.array() >= 0.f).all() && (factor.array() <= 1.f).all())) return -1;  // also NaN
   if (smp.mag_filter != scenes::FilterMode::kLinear || smp.min_filter != scenes::FilterMode::kLinear ||
       (smp.mipmaps && smp.mip_filter != scenes::FilterMode::kLinear))
     return -1;
@@ -147,7 +211,7 @@ int addGrayTexture(const scenes::Texture& tex, GrayTables* tables) {
   Y.pop_back();  // the padding word stays last
   for (int k = 0; k < kMaxGrayLevels; ++k) {
     tables->level_offset.push_back(std::int32_t(std::min<size_t>(Y.size(), 0x7fffffff)));  // checked below
-    if (k <= last) appendLuminance16(tex.levelRgba(k), &Y);
+    if (k <= last) appendLuminance16(tex.levelRgba(k), factor, &Y);
   }
   Y.push_back(0);
   return int(tables->slot_info.size()) - 1;
@@ -158,14 +222,15 @@ bool grayTablesFitTheKernel(const GrayTables& tables) {
   return tables.tris.size() < (size_t(1) << 27) && tables.luminance.size() < (size_t(1) << 31);
 }
 
-void appendLuminance16(const std::vector<std::uint8_t>& rgba, HugePageVector<std::uint16_t>* out) {
+void appendLuminance16(const std::vector<std::uint8_t>& rgba, const Eigen::Vector3f& factor,
+                       HugePageVector<std::uint16_t>* out) {
   // Per channel, the weighted linear value in units of 2^-15: Y16 = round(wr[r] + wg[g] + wb[b]).
   double wr[256], wg[256], wb[256];
   for (int i = 0; i < 256; ++i) {
     const double linear = scenes::srgbToLinear(float(i) / 255.f);
-    wr[i] = 0.2126 * 32768.0 * linear;
-    wg[i] = 0.7152 * 32768.0 * linear;
-    wb[i] = 0.0722 * 32768.0 * linear;
+    wr[i] = 0.2126 * 32768.0 * double(factor.x()) * linear;
+    wg[i] = 0.7152 * 32768.0 * double(factor.y()) * linear;
+    wb[i] = 0.0722 * 32768.0 * double(factor.z()) * linear;
   }
   const size_t n = rgba.size() / 4;
   const std::uint8_t* p = rgba.data();
@@ -229,76 +294,54 @@ void prepareGrayPacketScalar(const GrayTables& tb, const GrayLights& lt, const R
       irr[l] += ndl > 0.f ? E * ndl : 0.f;
     }
   }
-  // Albedo: trilinear lookup in the luminance pyramid at the footprint's level of detail. In stages
-  // (level choice, texel indices, loads), so that no load sits behind a select: GCC would turn such
-  // a select into a branch and give up vectorizing the loop.
-  alignas(64) float u[K], v[K], frac[K];
-  alignas(64) std::int32_t lev0[K], lev1[K], ws[K], wt[K], w0[K], h0[K], slot[K];
+  // Albedo and emission: trilinear lookups in the luminance pyramids at the footprint's level of
+  // detail, each from its binding (UVs, texel density, slot facts) gathered into lane arrays.
+  alignas(64) float uv[6][K], tpm[K];
+  alignas(64) std::int32_t slot[K], info[K], size[K];
   for (int l = 0; l < K; ++l) {
     const GrayTri& T = tris[tri[l]];
-    const std::int32_t last_level = T.info & 0xff;
-    ws[l] = (T.info >> 8) & 0xff;
-    wt[l] = (T.info >> 16) & 0xff;
-    w0[l] = T.size & 0xffff;
-    h0[l] = (T.size >> 16) & 0xffff;
+    for (int k = 0; k < 6; ++k) uv[k][l] = T.uv[k];
+    tpm[l] = T.texels_per_m;
     slot[l] = T.texture;
-    const float bu = rh.hit.u[l], bv = rh.hit.v[l], bw = 1.f - bu - bv;
-    u[l] = reduceCoord(bw * T.uv[0] + bu * T.uv[2] + bv * T.uv[4], ws[l]);
-    v[l] = reduceCoord(bw * T.uv[1] + bu * T.uv[3] + bv * T.uv[5], wt[l]);
-    const float texels = rh.ray.tfar[l] * footprint_rad[l] * T.texels_per_m * std::sqrt(inv_cos[l]);
-    const float lod = texels > 0.f ? log2Positive(texels) : -16.f;
-    const float last = float(last_level);
-    const float lc = lod > 0.f ? (lod < last ? lod : last) : 0.f;  // magnification: level 0
-    const std::int32_t l0 = std::int32_t(lc);
-    const bool blend = l0 < last_level;
-    frac[l] = blend ? lc - float(l0) : 0.f;
-    lev0[l] = l0;
-    lev1[l] = l0 + (blend ? 1 : 0);
+    info[l] = T.info;
+    size[l] = T.size;
   }
-  for (int l = 0; l < K; ++l) {
-    const std::int32_t k0 = lev0[l], k1 = lev1[l];
-    const Bilinear a = bilinearTaps(level_offset[slot[l] * kMaxGrayLevels + k0], std::max(1, w0[l] >> k0),
-                                    std::max(1, h0[l] >> k0), u[l], v[l], ws[l], wt[l]);
-    const Bilinear b = bilinearTaps(level_offset[slot[l] * kMaxGrayLevels + k1], std::max(1, w0[l] >> k1),
-                                    std::max(1, h0[l] >> k1), u[l], v[l], ws[l], wt[l]);
-    st->taps[0][l] = a.i00;
-    st->taps[1][l] = a.i10;
-    st->taps[2][l] = a.i01;
-    st->taps[3][l] = a.i11;
-    st->taps[4][l] = b.i00;
-    st->taps[5][l] = b.i10;
-    st->taps[6][l] = b.i01;
-    st->taps[7][l] = b.i11;
-    st->ax[0][l] = a.ax;
-    st->ay[0][l] = a.ay;
-    st->ax[1][l] = b.ax;
-    st->ay[1][l] = b.ay;
-    st->frac[l] = frac[l];
-  }
-  std::uint32_t general = 0, shade = 0;
+  lookupScalar(level_offset, rh, footprint_rad, inv_cos, uv, tpm, slot, info, size, &st->base);
+  std::uint32_t general = 0, shade = 0, emissive = 0;
   for (int l = 0; l < K; ++l) {
     const GrayTri& T = tris[tri[l]];
+    const bool is_general = (T.info & kGrayGeneral) != 0;
     st->albedo[l] = T.albedo;
-    st->emission[l] = T.emission;
+    st->emission_factor[l] = T.emission;
     st->irradiance[l] = irr[l];
-    general |= std::uint32_t(T.general != 0) << l;
-    shade |= std::uint32_t(tri[l] != 0 && T.general == 0) << l;
+    general |= std::uint32_t(is_general) << l;
+    shade |= std::uint32_t(tri[l] != 0 && !is_general) << l;
+    emissive |= std::uint32_t(tri[l] != 0 && !is_general && T.emissive != 0) << l;
   }
   st->general_lanes = general;
   st->shade_lanes = shade;
-  prefetchTexels(Y, *st);
+  st->emissive_lanes = emissive;
+  for (int l = 0; l < K; ++l) {
+    const GrayEmissive& E = tb.emissive[size_t(tris[tri[l]].emissive)];
+    for (int k = 0; k < 6; ++k) uv[k][l] = E.uv[k];
+    tpm[l] = E.texels_per_m;
+    slot[l] = E.texture;
+    info[l] = E.info;
+    size[l] = E.size;
+  }
+  lookupScalar(level_offset, rh, footprint_rad, inv_cos, uv, tpm, slot, info, size, &st->emission);
+  prefetchTexels(Y, st->base, shade);
+  prefetchTexels(Y, st->emission, emissive);
 }
 
 void finishGrayPacketScalar(const GrayTables& tb, const GrayPacketState& st, float* out) {
   const std::uint16_t* Y = tb.luminance.data();
   for (int l = 0; l < K; ++l) {
-    const float a = bilinearValue(Y, st.taps[0][l], st.taps[1][l], st.taps[2][l], st.taps[3][l], st.ax[0][l],
-                                  st.ay[0][l]);
-    const float b = bilinearValue(Y, st.taps[4][l], st.taps[5][l], st.taps[6][l], st.taps[7][l], st.ax[1][l],
-                                  st.ay[1][l]);
-    const float y = ((1.f - st.frac[l]) * a + st.frac[l] * b) * (1.f / 32768.f);
-    const float L = st.albedo[l] * y * st.irradiance[l] + st.emission[l];
-    out[l] = (st.shade_lanes >> l) & 1u ? L : 0.f;
+    const float y = lookupValue(Y, st.base, l) * (1.f / 32768.f);
+    const float e = lookupValue(Y, st.emission, l) * (1.f / 32768.f);
+    const float L = st.albedo[l] * y * st.irradiance[l] + st.emission_factor[l];
+    const float Le = L + ((st.emissive_lanes >> l) & 1u ? e : 0.f);
+    out[l] = (st.shade_lanes >> l) & 1u ? Le : 0.f;
   }
 }
 
@@ -454,6 +497,49 @@ PALSIM_AVX512 __m512 interp(__m512 w0, __m512 w1, __m512 w2, __m512 a, __m512 b,
 PALSIM_AVX512 __m512 dot3(__m512 ax, __m512 ay, __m512 az, __m512 bx, __m512 by, __m512 bz) {
   return _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(ax, bx), _mm512_mul_ps(ay, by)), _mm512_mul_ps(az, bz));
 }
+
+// lookupScalar for 16 lanes: the binding is gathered from 16-word records at `records` (words
+// uv_word .. uv_word + 5, tpm_word, slot_word, info_word, size_word) for record indices `index`.
+PALSIM_AVX512 void lookup16(const std::int32_t* level_offset, const void* records, __m512i index, int uv_word,
+                            int tpm_word, int slot_word, int info_word, int size_word, __m512 t, __m512 footprint,
+                            __m512 inv_cos, __m512 bu, __m512 bv, __m512 bw, GrayLookup* q) {
+  const __m512i slot = gatherI<16>(records, index, slot_word);
+  const __m512i info = gatherI<16>(records, index, info_word);
+  const __m512i size = gatherI<16>(records, index, size_word);
+  const __m512i byte = splatI(0xff), half = splatI(0xffff);
+  const __m512i last_level = _mm512_and_si512(info, byte);
+  const __m512i ws = _mm512_and_si512(_mm512_srli_epi32(info, 8), byte);
+  const __m512i wt = _mm512_and_si512(_mm512_srli_epi32(info, 16), byte);
+  const __m512i w0 = _mm512_and_si512(size, half);
+  const __m512i h0 = _mm512_and_si512(_mm512_srli_epi32(size, 16), half);
+  const __m512 u = reduceCoord16(interp(bw, bu, bv, gatherF<16>(records, index, uv_word),
+                                        gatherF<16>(records, index, uv_word + 2), gatherF<16>(records, index, uv_word + 4)),
+                                 ws);
+  const __m512 v = reduceCoord16(interp(bw, bu, bv, gatherF<16>(records, index, uv_word + 1),
+                                        gatherF<16>(records, index, uv_word + 3), gatherF<16>(records, index, uv_word + 5)),
+                                 wt);
+  const __m512 texels = _mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(t, footprint), gatherF<16>(records, index, tpm_word)),
+                                      _mm512_sqrt_ps(inv_cos));
+  const __mmask16 positive = _mm512_cmp_ps_mask(texels, _mm512_setzero_ps(), _CMP_GT_OQ);
+  const __m512 lod = _mm512_mask_blend_ps(positive, splat(-16.f), log2Positive16(texels));
+  const __m512 last = _mm512_cvtepi32_ps(last_level);
+  const __m512 capped = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(lod, last, _CMP_LT_OQ), last, lod);
+  const __m512 lc = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(lod, _mm512_setzero_ps(), _CMP_GT_OQ), capped);
+  const __m512i l0 = _mm512_cvttps_epi32(lc);
+  const __mmask16 blend = _mm512_cmplt_epi32_mask(l0, last_level);
+  _mm512_store_ps(q->frac, _mm512_maskz_sub_ps(blend, lc, _mm512_cvtepi32_ps(l0)));
+  const __m512i l1 = _mm512_mask_add_epi32(l0, blend, l0, splatI(1));
+  taps16(level_offset, slot, l0, w0, h0, u, v, ws, wt, q->taps, q->ax[0], q->ay[0], &q->adjacent[0]);
+  taps16(level_offset, slot, l1, w0, h0, u, v, ws, wt, q->taps + 4, q->ax[1], q->ay[1], &q->adjacent[1]);
+}
+
+// The trilinear value of a lookup (Y16 units).
+PALSIM_AVX512 __m512 lookupValue16(const std::uint16_t* Y, const GrayLookup& q) {
+  const __m512 a = value16(Y, q.taps, q.ax[0], q.ay[0], q.adjacent[0]);
+  const __m512 b = value16(Y, q.taps + 4, q.ax[1], q.ay[1], q.adjacent[1]);
+  const __m512 frac = _mm512_load_ps(q.frac);
+  return _mm512_add_ps(_mm512_mul_ps(_mm512_sub_ps(splat(1.f), frac), a), _mm512_mul_ps(frac, b));
+}
 }  // namespace
 
 __attribute__((target("avx512f"))) void prepareGrayPacketAvx512(const GrayTables& tb, const GrayLights& lt,
@@ -497,57 +583,37 @@ __attribute__((target("avx512f"))) void prepareGrayPacketAvx512(const GrayTables
     irr = _mm512_add_ps(irr, _mm512_maskz_mul_ps(lit, splat(lt.dir_irradiance[j]), ndl));
   }
 
-  const __m512i slot = gatherI<16>(tris, tri, 12);
-  const __m512i info = gatherI<16>(tris, tri, 14);
-  const __m512i size = gatherI<16>(tris, tri, 15);
-  const __m512i byte = splatI(0xff), half = splatI(0xffff);
-  const __m512i last_level = _mm512_and_si512(info, byte);
-  const __m512i ws = _mm512_and_si512(_mm512_srli_epi32(info, 8), byte);
-  const __m512i wt = _mm512_and_si512(_mm512_srli_epi32(info, 16), byte);
-  const __m512i w0 = _mm512_and_si512(size, half);
-  const __m512i h0 = _mm512_and_si512(_mm512_srli_epi32(size, 16), half);
   const __m512 bu = _mm512_loadu_ps(rh.hit.u), bv = _mm512_loadu_ps(rh.hit.v);
   const __m512 bw = _mm512_sub_ps(_mm512_sub_ps(splat(1.f), bu), bv);
-  const __m512 u = reduceCoord16(
-      interp(bw, bu, bv, gatherF<16>(tris, tri, 6), gatherF<16>(tris, tri, 8), gatherF<16>(tris, tri, 10)), ws);
-  const __m512 v = reduceCoord16(
-      interp(bw, bu, bv, gatherF<16>(tris, tri, 7), gatherF<16>(tris, tri, 9), gatherF<16>(tris, tri, 11)), wt);
-  const __m512 texels = _mm512_mul_ps(
-      _mm512_mul_ps(_mm512_mul_ps(t, _mm512_loadu_ps(footprint_rad)), gatherF<16>(tris, tri, 5)),
-      _mm512_sqrt_ps(inv_cos));
-  const __mmask16 positive = _mm512_cmp_ps_mask(texels, _mm512_setzero_ps(), _CMP_GT_OQ);
-  const __m512 lod = _mm512_mask_blend_ps(positive, splat(-16.f), log2Positive16(texels));
-  const __m512 last = _mm512_cvtepi32_ps(last_level);
-  const __m512 capped = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(lod, last, _CMP_LT_OQ), last, lod);
-  const __m512 lc = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(lod, _mm512_setzero_ps(), _CMP_GT_OQ), capped);
-  const __m512i l0 = _mm512_cvttps_epi32(lc);
-  const __mmask16 blend = _mm512_cmplt_epi32_mask(l0, last_level);
-  const __m512 frac = _mm512_maskz_sub_ps(blend, lc, _mm512_cvtepi32_ps(l0));
-  const __m512i lev0 = l0;
-  const __m512i lev1 = _mm512_mask_add_epi32(lev0, blend, lev0, splatI(1));
-  _mm512_store_ps(st->frac, frac);
-  taps16(tb.level_offset.data(), slot, lev0, w0, h0, u, v, ws, wt, st->taps, st->ax[0], st->ay[0], &st->adjacent[0]);
-  taps16(tb.level_offset.data(), slot, lev1, w0, h0, u, v, ws, wt, st->taps + 4, st->ax[1], st->ay[1],
-         &st->adjacent[1]);
-  const __mmask16 general = _mm512_cmpneq_epi32_mask(gatherI<16>(tris, tri, 13), _mm512_setzero_si512());
+  const __m512 footprint = _mm512_loadu_ps(footprint_rad);
+  lookup16(tb.level_offset.data(), tris, tri, 6, 5, 12, 14, 15, t, footprint, inv_cos, bu, bv, bw, &st->base);
+  const __m512i info = gatherI<16>(tris, tri, 14);
+  const __mmask16 general = _mm512_test_epi32_mask(info, splatI(kGrayGeneral));
+  const __m512i emissive = gatherI<16>(tris, tri, 13);
+  const __mmask16 shade = static_cast<__mmask16>(valid & ~general);
+  const __mmask16 emissive_lanes = _mm512_mask_cmpneq_epi32_mask(shade, emissive, _mm512_setzero_si512());
   _mm512_store_ps(st->albedo, gatherF<16>(tris, tri, 3));
-  _mm512_store_ps(st->emission, gatherF<16>(tris, tri, 4));
+  _mm512_store_ps(st->emission_factor, gatherF<16>(tris, tri, 4));
   _mm512_store_ps(st->irradiance, irr);
   st->general_lanes = std::uint32_t(general);
-  st->shade_lanes = std::uint32_t(valid & ~general);
-  prefetchTexels(tb.luminance.data(), *st);
+  st->shade_lanes = std::uint32_t(shade);
+  st->emissive_lanes = std::uint32_t(emissive_lanes);
+  if (emissive_lanes != 0)
+    lookup16(tb.level_offset.data(), tb.emissive.data(), emissive, 0, 6, 7, 8, 9, t, footprint, inv_cos, bu, bv, bw,
+             &st->emission);
+  prefetchTexels(tb.luminance.data(), st->base, st->shade_lanes);
+  prefetchTexels(tb.luminance.data(), st->emission, st->emissive_lanes);
 }
 
 __attribute__((target("avx512f"))) void finishGrayPacketAvx512(const GrayTables& tb, const GrayPacketState& st,
                                                                 float* out) {
   const std::uint16_t* Y = tb.luminance.data();
-  const __m512 a = value16(Y, st.taps, st.ax[0], st.ay[0], st.adjacent[0]);
-  const __m512 b = value16(Y, st.taps + 4, st.ax[1], st.ay[1], st.adjacent[1]);
-  const __m512 frac = _mm512_load_ps(st.frac);
-  const __m512 y = _mm512_mul_ps(
-      _mm512_add_ps(_mm512_mul_ps(_mm512_sub_ps(splat(1.f), frac), a), _mm512_mul_ps(frac, b)), splat(1.f / 32768.f));
-  const __m512 L = _mm512_add_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_load_ps(st.albedo), y), _mm512_load_ps(st.irradiance)),
-                                 _mm512_load_ps(st.emission));
+  const __m512 y = _mm512_mul_ps(lookupValue16(Y, st.base), splat(1.f / 32768.f));
+  __m512 L = _mm512_add_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_load_ps(st.albedo), y), _mm512_load_ps(st.irradiance)),
+                           _mm512_load_ps(st.emission_factor));
+  const __mmask16 emissive = static_cast<__mmask16>(st.emissive_lanes);
+  const __m512 e = emissive ? _mm512_mul_ps(lookupValue16(Y, st.emission), splat(1.f / 32768.f)) : _mm512_setzero_ps();
+  L = _mm512_add_ps(L, _mm512_maskz_mov_ps(emissive, e));
   _mm512_storeu_ps(out, _mm512_maskz_mov_ps(static_cast<__mmask16>(st.shade_lanes), L));
 }
 #pragma GCC diagnostic pop

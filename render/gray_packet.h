@@ -13,6 +13,8 @@
 
 #include <embree3/rtcore.h>
 
+#include <Eigen/Core>
+
 #include <cstdint>
 #include <vector>
 
@@ -34,12 +36,24 @@ struct alignas(64) GrayTri {
   float texels_per_m = 0;      ///< level-0 texel density on the surface (0: untextured)
   float uv[6] = {0, 0, 0, 0, 0, 0};  ///< UVs of the three corners, texture transform applied
   std::int32_t texture = 0;    ///< slot (0: none, a 1x1 white texture); see bindGrayTexture
-  std::int32_t general = 0;    ///< != 0: this triangle's material needs the general shading path
+  std::int32_t emissive = 0;   ///< index into GrayTables::emissive (0: no emissive texture)
   std::int32_t info = 0;       ///< the slot's last level | wrap_s << 8 | wrap_t << 16 (0 repeat,
-                               ///< 1 clamp to edge, 2 mirrored repeat)
+                               ///< 1 clamp to edge, 2 mirrored repeat) | kGrayGeneral
   std::int32_t size = 1 | (1 << 16);  ///< the slot's level-0 width | height << 16
 };
 static_assert(sizeof(GrayTri) == 64, "one cache line per triangle");
+
+/// GrayTri::info bit: this triangle's material needs the general shading path.
+constexpr std::int32_t kGrayGeneral = 1 << 24;
+
+/// The emissive texture of a triangle (its second lookup), laid out as the texture part of GrayTri.
+struct alignas(64) GrayEmissive {
+  float uv[6] = {0, 0, 0, 0, 0, 0};
+  float texels_per_m = 0;
+  std::int32_t texture = 0, info = 0, size = 1 | (1 << 16);
+  std::int32_t pad[6] = {0, 0, 0, 0, 0, 0};
+};
+static_assert(sizeof(GrayEmissive) == 64, "one cache line per record");
 
 /// Built once per scene by the renderer; read-only while rendering. Level k of a slot has
 /// max(1, w >> k) x max(1, h >> k) texels (scenes::Texture's mip chain) starting at
@@ -48,19 +62,22 @@ struct GrayTables {
   GrayTables();  ///< the dummy triangle, the white texture and the padding word only
   std::vector<std::uint32_t> tri_offset;  ///< per Embree geometry id: index of its first GrayTri
   HugePageVector<GrayTri> tris;           ///< [0] is a dummy that misses read (huge pages: read at random)
+  std::vector<GrayEmissive> emissive;     ///< [0] is a dummy
   std::vector<std::int32_t> slot_info, slot_size;  ///< per slot: GrayTri::info and ::size
   std::vector<std::int32_t> level_offset;         ///< kMaxGrayLevels per slot
   HugePageVector<std::uint16_t> luminance;  ///< Y16 of every level of every texture, row-major, then
                                             ///< one padding word (texels are read as 32-bit words)
 };
 
-/// Sets a record's texture slot and the slot's facts (GrayTri::info and ::size).
+/// Sets a record's texture slot and the slot's facts (GrayTri::info and ::size; kGrayGeneral kept).
 void bindGrayTexture(const GrayTables& tables, int slot, GrayTri* tri);
+void bindGrayTexture(const GrayTables& tables, int slot, GrayEmissive* emissive);
 
-/// Adds a texture's luminance pyramid; returns its slot, or -1 if the packet path cannot sample it
-/// (nearest filtering or nearest mip selection, more than kMaxGrayLevels levels: those materials
-/// take the general path).
-int addGrayTexture(const scenes::Texture& texture, GrayTables* tables);
+/// Adds the luminance pyramid of factor (x) texture, Y(f_r r, f_g g, f_b b) per texel (a colour
+/// factor folds into the pyramid: under gray light the luminance is linear in the colour); returns
+/// its slot, or -1 if the packet path cannot sample it (nearest filtering or nearest mip selection,
+/// more than kMaxGrayLevels levels, a factor outside [0, 1]: those materials take the general path).
+int addGrayTexture(const scenes::Texture& texture, const Eigen::Vector3f& factor, GrayTables* tables);
 
 /// False if the tables are too large for the kernel's 32-bit indices (then the renderer uses the
 /// general path for everything).
@@ -73,24 +90,27 @@ struct GrayLights {
   std::vector<float> dir_x, dir_y, dir_z, dir_irradiance;
 };
 
-/// Linear luminance of a mip level's sRGB8 texels as Y16 (see the top of the file).
-void appendLuminance16(const std::vector<std::uint8_t>& rgba, HugePageVector<std::uint16_t>* out);
+/// Linear luminance of factor (x) a mip level's sRGB8 texels as Y16 (see the top of the file).
+void appendLuminance16(const std::vector<std::uint8_t>& rgba, const Eigen::Vector3f& factor,
+                       HugePageVector<std::uint16_t>* out);
 
-/// Radiance (gray, linear) of the 16 lanes of a traced packet: out[l] = 0 for a miss. `footprint_rad`
-/// holds each lane's sample footprint. Lanes that hit a triangle with `general` set get out[l] = 0
-/// and their bit in *general_lanes; the caller shades those with the general path.
 /// A packet between the two halves of its shading: everything but the texel values, whose cache
 /// lines the first half has asked for (software prefetch), so that work in between (tracing the
 /// next packets) hides the memory latency.
-struct alignas(64) GrayPacketState {
+struct alignas(64) GrayLookup {  ///< one trilinear texture lookup of 16 lanes, all but the texels
   std::int32_t taps[8][kPacketLanes];  ///< texel indices: 4 of the finer level, 4 of the coarser
   float ax[2][kPacketLanes], ay[2][kPacketLanes];  ///< bilinear weights of the two levels
   float frac[kPacketLanes];                        ///< weight of the coarser level
-  float albedo[kPacketLanes], irradiance[kPacketLanes], emission[kPacketLanes];
   std::uint32_t adjacent[2] = {0, 0};  ///< per level: lanes whose right-hand texels follow the left
                                        ///< ones in memory (one 32-bit read gets both; AVX-512 only)
-  std::uint32_t shade_lanes = 0;    ///< lanes whose radiance the second half computes
-  std::uint32_t general_lanes = 0;  ///< hit lanes left to the general path
+};
+struct alignas(64) GrayPacketState {
+  GrayLookup base;      ///< the base-colour texture
+  GrayLookup emission;  ///< the emissive texture (only for emissive_lanes)
+  float albedo[kPacketLanes], irradiance[kPacketLanes], emission_factor[kPacketLanes];
+  std::uint32_t shade_lanes = 0;     ///< lanes whose radiance the second half computes
+  std::uint32_t emissive_lanes = 0;  ///< shade lanes that add an emissive texture
+  std::uint32_t general_lanes = 0;   ///< hit lanes left to the general path
 };
 
 /// First half: triangle records, lighting, level of detail, texel indices; prefetches the texels.
@@ -101,6 +121,9 @@ void finishGrayPacket(const GrayTables& tables, const GrayPacketState& state, fl
 /// Asks for the cache lines of the triangle records a traced packet hit (before prepareGrayPacket).
 void prefetchGrayRecords(const GrayTables& tables, const RTCRayHit16& rh);
 
+/// Radiance (gray, linear) of the 16 lanes of a traced packet: out[l] = 0 for a miss. `footprint_rad`
+/// holds each lane's sample footprint. Lanes that hit a kGrayGeneral triangle get out[l] = 0 and
+/// their bit in *general_lanes; the caller shades those with the general path.
 /// Both halves at once. Runs the AVX-512 kernel if this CPU has AVX-512F, the portable one otherwise.
 void shadeGrayPacket(const GrayTables& tables, const GrayLights& lights, const RTCRayHit16& rh,
                      const float* footprint_rad, float* out, std::uint32_t* general_lanes);

@@ -9,6 +9,9 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <map>
+#include <set>
+#include <tuple>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -67,7 +70,6 @@ struct MeshData {
   };
   std::vector<TriTexture> base_tri;      // empty if the material has no base-colour texture
   std::vector<TriTexture> emissive_tri;  // empty if the material has no emissive texture
-  bool grey_factors = false;             // base colour and emissive factors have r = g = b (gray fast path)
 };
 
 float uvDensity(const std::vector<Eigen::Vector2f>& uv, const Eigen::Matrix3f& T, std::uint32_t a,
@@ -162,8 +164,6 @@ struct Renderer::Impl {
                         ? &scene.materials[mesh.material]
                         : &defaultMaterial();
       md.normal.resize(ntri);
-      const auto isGrey = [](const auto& c) { return c(0) == c(1) && c(1) == c(2); };
-      md.grey_factors = isGrey(md.material->base_color_factor) && isGrey(md.material->emissive_factor);
       md.base_tri = triTextures(mesh, md.material->base_color);
       md.emissive_tri = triTextures(mesh, md.material->emissive);
       for (size_t t = 0; t < ntri; ++t) {
@@ -195,18 +195,33 @@ struct Renderer::Impl {
   void buildGrayTables() {
     detail::GrayTables& g = gray_tables;
     g = detail::GrayTables();
-    std::vector<int> slot_of_texture(scene.textures.size(), -2);  // -2: not added yet
-    auto slotOf = [&](int ti) {
-      if (slot_of_texture[ti] == -2) slot_of_texture[ti] = detail::addGrayTexture(scene.textures[ti], &g);
-      return slot_of_texture[ti];
+    // One pyramid per (texture, folded colour factor); -1: the packet path cannot sample it.
+    std::map<std::tuple<int, float, float, float>, int> slot_of;
+    const auto isGrey = [](const Eigen::Vector3f& c) { return c(0) == c(1) && c(1) == c(2); };
+    auto slotOf = [&](const std::tuple<int, float, float, float>& key) {
+      const auto it = slot_of.find(key);
+      if (it != slot_of.end()) return it->second;
+      const Eigen::Vector3f f(std::get<1>(key), std::get<2>(key), std::get<3>(key));
+      return slot_of[key] = detail::addGrayTexture(scene.textures[std::get<0>(key)], f, &g);
     };
-    // Room for every pyramid at once (no reallocation of a few hundred MB while filling it).
-    size_t texels = g.luminance.size();
-    std::vector<bool> counted(scene.textures.size(), false);
+    const auto luma = [](const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); };
+    // Room for every pyramid at once (no reallocation of a few hundred MB while filling it): the
+    // same (texture, factor) keys as below.
+    auto foldedKey = [&](int ti, const Eigen::Vector3f& f, bool base) {
+      const Eigen::Vector3f k = base && isGrey(f) ? Eigen::Vector3f::Ones() : f;
+      return std::make_tuple(ti, k.x(), k.y(), k.z());
+    };
+    std::set<std::tuple<int, float, float, float>> keys;
     for (const MeshData& md : meshes) {
-      if (!md.mesh || md.base_tri.empty() || counted[md.material->base_color.texture]) continue;
-      counted[md.material->base_color.texture] = true;
-      const scenes::Texture& tex = scene.textures[md.material->base_color.texture];
+      if (!md.mesh) continue;
+      if (!md.base_tri.empty())
+        keys.insert(foldedKey(md.material->base_color.texture, md.material->base_color_factor.head<3>(), true));
+      if (!md.emissive_tri.empty())
+        keys.insert(foldedKey(md.material->emissive.texture, md.material->emissive_factor, false));
+    }
+    size_t texels = g.luminance.size();
+    for (const auto& key : keys) {
+      const scenes::Texture& tex = scene.textures[std::get<0>(key)];
       for (int k = 0; k < tex.levelCount(); ++k) texels += size_t(tex.levelWidth(k)) * size_t(tex.levelHeight(k));
     }
     g.luminance.reserve(texels);
@@ -220,23 +235,48 @@ struct Renderer::Impl {
       if (!md.mesh) continue;
       g.tri_offset[id] = std::uint32_t(std::min<size_t>(next, 0xffffffffu));
       const scenes::Material& mat = *md.material;
-      int slot = md.base_tri.empty() ? 0 : slotOf(mat.base_color.texture);
-      const bool general = !md.grey_factors || !md.emissive_tri.empty() || slot < 0;
-      slot = std::max(slot, 0);
+      // Under gray light the luminance is linear in colour: a gray factor scales the texture's
+      // pyramid, a coloured one is folded into a pyramid of its own; untextured: Y(factor).
+      const Eigen::Vector3f fb = mat.base_color_factor.head<3>(), fe = mat.emissive_factor;
+      int slot = 0;
+      float albedo = isGrey(fb) ? fb.x() : luma(fb);
+      if (!md.base_tri.empty()) {
+        slot = slotOf(foldedKey(mat.base_color.texture, fb, true));
+        if (!isGrey(fb)) albedo = 1;
+      }
+      int emissive_slot = 0;
+      float emission = isGrey(fe) ? fe.x() : luma(fe);
+      if (!md.emissive_tri.empty()) {
+        emissive_slot = slotOf(foldedKey(mat.emissive.texture, fe, false));
+        emission = 0;
+      }
+      const bool general = slot < 0 || emissive_slot < 0;
       for (size_t t = 0; t < md.normal.size(); ++t, ++next) {
         detail::GrayTri& r = g.tris[next];
         for (int k = 0; k < 3; ++k) r.n[k] = md.normal[t](k);
-        r.albedo = mat.base_color_factor.x();
-        r.emission = mat.emissive_factor.x();
-        detail::bindGrayTexture(g, slot, &r);
-        r.general = general ? 1 : 0;
-        if (slot != 0) {
+        r.albedo = albedo;
+        r.emission = emission;
+        detail::bindGrayTexture(g, std::max(slot, 0), &r);
+        if (general) r.info |= detail::kGrayGeneral;
+        if (slot > 0) {
           const MeshData::TriTexture& tt = md.base_tri[t];
           for (int k = 0; k < 3; ++k) {
             r.uv[2 * k] = tt.uv[k].x();
             r.uv[2 * k + 1] = tt.uv[k].y();
           }
           r.texels_per_m = tt.texels_per_m;
+        }
+        if (emissive_slot > 0) {
+          detail::GrayEmissive e;
+          const MeshData::TriTexture& tt = md.emissive_tri[t];
+          for (int k = 0; k < 3; ++k) {
+            e.uv[2 * k] = tt.uv[k].x();
+            e.uv[2 * k + 1] = tt.uv[k].y();
+          }
+          e.texels_per_m = tt.texels_per_m;
+          detail::bindGrayTexture(g, emissive_slot, &e);
+          r.emissive = std::int32_t(g.emissive.size());
+          g.emissive.push_back(e);
         }
       }
     }

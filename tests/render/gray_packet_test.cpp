@@ -29,7 +29,8 @@ scenes::Texture randomTexture(std::mt19937& rng, int w, int h, scenes::Sampler s
 }
 
 struct Fixture {
-  std::vector<scenes::Texture> textures;  // textures[k] has slot k + 1
+  std::vector<scenes::Texture> textures;
+  std::vector<std::pair<int, Eigen::Vector3f>> slots;  // slot k + 1: texture index and folded factor
   GrayTables tables;
   GrayLights lights;
 };
@@ -47,16 +48,20 @@ Fixture makeFixture(std::mt19937& rng) {
   f.textures.push_back(randomTexture(rng, 37, 23, clamp));
   f.textures.push_back(randomTexture(rng, 5, 128, mirror));
   f.textures.push_back(randomTexture(rng, 16, 16, flat));
-  for (size_t k = 0; k < f.textures.size(); ++k)
-    EXPECT_EQ(render::detail::addGrayTexture(f.textures[k], &f.tables), int(k) + 1);
+  const Eigen::Vector3f white = Eigen::Vector3f::Ones();
+  f.slots = {{0, white}, {1, white}, {2, white}, {3, white},
+             {0, Eigen::Vector3f(0.9f, 0.3f, 0.1f)}, {2, Eigen::Vector3f(1.f, 0.97f, 0.9f)}};
+  for (size_t k = 0; k < f.slots.size(); ++k)
+    EXPECT_EQ(render::detail::addGrayTexture(f.textures[f.slots[k].first], f.slots[k].second, &f.tables), int(k) + 1);
   scenes::Sampler nearest;
   nearest.min_filter = scenes::FilterMode::kNearest;
-  EXPECT_EQ(render::detail::addGrayTexture(randomTexture(rng, 4, 4, nearest), &f.tables), -1);
+  EXPECT_EQ(render::detail::addGrayTexture(randomTexture(rng, 4, 4, nearest), white, &f.tables), -1);
+  EXPECT_EQ(render::detail::addGrayTexture(f.textures[0], Eigen::Vector3f(1.5f, 1, 1), &f.tables), -1);
   EXPECT_TRUE(render::detail::grayTablesFitTheKernel(f.tables));
 
   // Two meshes (Embree geometry ids 0 and 1) of 50 triangles each.
   std::uniform_real_distribution<float> uni(-1, 1);
-  std::uniform_int_distribution<int> slot(0, int(f.textures.size()));
+  std::uniform_int_distribution<int> slot(0, int(f.slots.size()));
   f.tables.tri_offset = {1, 51};
   for (int t = 0; t < 100; ++t) {
     GrayTri r;
@@ -66,10 +71,18 @@ Fixture makeFixture(std::mt19937& rng) {
     r.albedo = 0.5f + 0.5f * uni(rng);
     r.emission = t % 7 == 0 ? 0.3f : 0.f;
     render::detail::bindGrayTexture(f.tables, slot(rng), &r);
-    r.general = t % 13 == 5;
+    if (t % 13 == 5) r.info |= render::detail::kGrayGeneral;
     r.texels_per_m = r.texture ? 200.f * (1.5f + uni(rng)) : 0.f;
     for (float& c : r.uv) c = 3 * uni(rng);  // several periods, negative coordinates too
     if (t == 17) r.uv[0] = 3e9f;             // beyond float's integer precision: wraps to 0
+    if (t % 3 == 0) {                        // an emissive texture, with its own UVs and density
+      render::detail::GrayEmissive e;
+      render::detail::bindGrayTexture(f.tables, 1 + t % int(f.slots.size()), &e);
+      e.texels_per_m = 100.f * (1.5f + uni(rng));
+      for (float& c : e.uv) c = 2 * uni(rng);
+      r.emissive = int(f.tables.emissive.size());
+      f.tables.emissive.push_back(e);
+    }
     f.tables.tris.push_back(r);
   }
   f.lights.ambient = 0.3f;
@@ -117,7 +130,7 @@ double reference(const Fixture& f, const RTCRayHit16& rh, const float* footprint
   *scale = 0;
   if (rh.hit.geomID[l] == RTC_INVALID_GEOMETRY_ID) return 0;
   const GrayTri& T = f.tables.tris[f.tables.tri_offset[rh.hit.geomID[l]] + rh.hit.primID[l]];
-  if (T.general) return 0;
+  if (T.info & render::detail::kGrayGeneral) return 0;
   const Eigen::Vector3d d(rh.ray.dir_x[l], rh.ray.dir_y[l], rh.ray.dir_z[l]);
   const double t = rh.ray.tfar[l];
   const Eigen::Vector3d p = Eigen::Vector3d(rh.ray.org_x[l], rh.ray.org_y[l], rh.ray.org_z[l]) + t * d;
@@ -133,17 +146,25 @@ double reference(const Fixture& f, const RTCRayHit16& rh, const float* footprint
   }
   const double ndl = n.dot(Eigen::Vector3d(f.lights.dir_x[0], f.lights.dir_y[0], f.lights.dir_z[0]));
   if (ndl > 0) irr += f.lights.dir_irradiance[0] * ndl;
-  double y = 1;
-  if (T.texture != 0) {
-    // The kernel's float UV (same operations), so both sample exactly the same coordinate.
+  // Y(factor (x) texture at uv, lod). The kernel's float UV (same operations), so both sample exactly
+  // the same coordinate.
+  auto lookup = [&](int slot, const float* tuv, float tpm) {
+    if (slot == 0) return 1.0;
     const float bu = rh.hit.u[l], bv = rh.hit.v[l], bw = 1.f - bu - bv;
-    const Eigen::Vector2f uv(bw * T.uv[0] + bu * T.uv[2] + bv * T.uv[4], bw * T.uv[1] + bu * T.uv[3] + bv * T.uv[5]);
-    const double texels = t * footprint[l] * T.texels_per_m * std::sqrt(1 / c);
-    const Eigen::Vector4f rgba = f.textures[T.texture - 1].sample(uv, float(std::log2(texels)));
-    y = 0.2126 * rgba.x() + 0.7152 * rgba.y() + 0.0722 * rgba.z();
+    const Eigen::Vector2f uv(bw * tuv[0] + bu * tuv[2] + bv * tuv[4], bw * tuv[1] + bu * tuv[3] + bv * tuv[5]);
+    const double texels = t * footprint[l] * tpm * std::sqrt(1 / c);
+    const auto& [ti, fac] = f.slots[size_t(slot - 1)];
+    const Eigen::Vector4f rgba = f.textures[size_t(ti)].sample(uv, float(std::log2(texels)));
+    return 0.2126 * fac.x() * rgba.x() + 0.7152 * fac.y() * rgba.y() + 0.0722 * fac.z() * rgba.z();
+  };
+  const double y = lookup(T.texture, T.uv, T.texels_per_m);
+  double e = 0;
+  if (T.emissive != 0) {
+    const render::detail::GrayEmissive& E = f.tables.emissive[size_t(T.emissive)];
+    e = lookup(E.texture, E.uv, E.texels_per_m);
   }
-  *scale = T.albedo * irr;
-  return T.albedo * y * irr + T.emission;
+  *scale = T.albedo * irr + (T.emissive != 0 ? 1.0 : 0.0);
+  return T.albedo * y * irr + T.emission + e;
 }
 
 // Both halves of one kernel.
@@ -166,7 +187,7 @@ TEST(GrayPacket, PortableKernelEqualsTheFormula) {
   RTCRayHit16 rh;
   alignas(64) float footprint[kPacketLanes], out[kPacketLanes];
   double max_err = 0;
-  long textured = 0;
+  long textured = 0, emissive = 0;
   for (int k = 0; k < 20000; ++k) {
     randomPacket(rng, &rh, footprint);
     std::uint32_t general = 0;
@@ -174,7 +195,9 @@ TEST(GrayPacket, PortableKernelEqualsTheFormula) {
     for (int l = 0; l < kPacketLanes; ++l) {
       const bool hit = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID;
       const GrayTri& T = f.tables.tris[hit ? f.tables.tri_offset[rh.hit.geomID[l]] + rh.hit.primID[l] : 0];
-      ASSERT_EQ((general >> l) & 1u, hit && T.general ? 1u : 0u) << "lane " << l;
+      const bool is_general = (T.info & render::detail::kGrayGeneral) != 0;
+      ASSERT_EQ((general >> l) & 1u, hit && is_general ? 1u : 0u) << "lane " << l;
+      emissive += hit && !is_general && T.emissive != 0;
       double scale = 0;
       const double ref = reference(f, rh, footprint, l, &scale);
       // Y16 rounds each texel's luminance by at most 2^-16 (so does any blend of texels), times
@@ -186,6 +209,7 @@ TEST(GrayPacket, PortableKernelEqualsTheFormula) {
     }
   }
   EXPECT_GT(textured, 100000);
+  EXPECT_GT(emissive, 50000);
   std::printf("portable kernel vs formula: max |error| / (albedo x irradiance) = %.3g (Y16 bound %.3g), %ld "
               "textured lanes\n",
               max_err, std::ldexp(1.0, -16), textured);

@@ -428,9 +428,10 @@ TEST(RenderShading, GrayFastPathEqualsTheLuminanceOfRgb) {
   EXPECT_LE(max_diff, 1.0);
 }
 
-// Gray output hands the materials the packet path does not shade (colour factors, an emissive
-// texture, nearest filtering) to the general path, lane by lane: still the luminance of RGB.
-TEST(RenderShading, GrayPacketsLeaveOtherMaterialsToTheGeneralPath) {
+// Gray output of other materials: a colour factor (folded into a pyramid of its own), an emissive
+// texture with a colour factor (a second lookup), nearest filtering (left to the general path, lane
+// by lane) and a plain texture all give the luminance of the RGB render.
+TEST(RenderShading, GrayPacketsMatchRgbForColouredEmissiveAndNearestMaterials) {
   scenes::Scene scene;
   const std::vector<std::uint8_t> rgba = noiseRgba(64, 99);
   scene.textures.emplace_back("noise", 64, 64, rgba);
