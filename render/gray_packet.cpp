@@ -413,6 +413,9 @@ PALSIM_AVX512 __m512i select3I(__m512i mode, __m512i repeat, __m512i clamp, __m5
   return _mm512_mask_blend_epi32(is_repeat, _mm512_mask_blend_epi32(is_clamp, mirror, clamp), repeat);
 }
 
+// kMode: the wrap mode of every lane (0 repeat, 1 clamp, 2 mirrored repeat), or -1: per lane, from
+// `mode`. A fixed mode leaves out the other two computations.
+template <int kMode>
 PALSIM_AVX512 __m512 reduceCoord16(__m512 u, __m512i mode) {
   const __m512 abs_u = _mm512_castsi512_ps(_mm512_and_si512(_mm512_castps_si512(u), splatI(0x7fffffff)));
   const __mmask16 finite_small = _mm512_cmp_ps_mask(abs_u, splat(8388608.f), _CMP_LT_OQ);
@@ -423,9 +426,13 @@ PALSIM_AVX512 __m512 reduceCoord16(__m512 u, __m512i mode) {
   __m512 clamp = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(u, splat(2.f), _CMP_GT_OQ), u, splat(2.f));
   clamp = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(u, splat(-1.f), _CMP_LT_OQ), clamp, splat(-1.f));
   clamp = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(clamp, clamp, _CMP_EQ_OQ), clamp);  // NaN -> 0
+  if constexpr (kMode == 0) return repeat;
+  if constexpr (kMode == 1) return clamp;
+  if constexpr (kMode == 2) return mirror;
   return select3(mode, repeat, clamp, mirror);
 }
 
+template <int kMode>
 PALSIM_AVX512 __m512i wrapIndex16(__m512i i, __m512i n, __m512i mode) {
   const __mmask16 negative = _mm512_cmplt_epi32_mask(i, splatI(0));
   __m512i r = _mm512_mask_add_epi32(i, negative, i, n);
@@ -437,11 +444,15 @@ PALSIM_AVX512 __m512i wrapIndex16(__m512i i, __m512i n, __m512i mode) {
                               m);
   __m512i c = _mm512_mask_blend_epi32(_mm512_cmpge_epi32_mask(i, n), i, _mm512_sub_epi32(n, splatI(1)));
   c = _mm512_maskz_mov_epi32(static_cast<__mmask16>(~negative), c);
+  if constexpr (kMode == 0) return r;
+  if constexpr (kMode == 1) return c;
+  if constexpr (kMode == 2) return m;
   return select3I(mode, r, c, m);
 }
 
 // Texel indices and weights of a bilinear lookup of one level (record index `level`) at reduced
 // coordinates, stored into taps[0..3], ax, ay.
+template <int kWS, int kWT>
 PALSIM_AVX512 void taps16(const std::int32_t* level_offset, __m512i slot, __m512i level, __m512i w0, __m512i h0,
                           __m512 u, __m512 v, __m512i ws, __m512i wt, std::int32_t (*taps)[kPacketLanes], float* ax,
                           float* ay, std::uint32_t* adjacent) {
@@ -454,10 +465,10 @@ PALSIM_AVX512 void taps16(const std::int32_t* level_offset, __m512i slot, __m512
   _mm512_store_ps(ax, _mm512_sub_ps(s, _mm512_cvtepi32_ps(xi)));
   _mm512_store_ps(ay, _mm512_sub_ps(t, _mm512_cvtepi32_ps(yi)));
   const __m512i one = splatI(1);
-  const __m512i x0 = wrapIndex16(xi, width, ws), x1 = wrapIndex16(_mm512_add_epi32(xi, one), width, ws);
-  const __m512i r0 = _mm512_add_epi32(offset, _mm512_mullo_epi32(wrapIndex16(yi, height, wt), width));
+  const __m512i x0 = wrapIndex16<kWS>(xi, width, ws), x1 = wrapIndex16<kWS>(_mm512_add_epi32(xi, one), width, ws);
+  const __m512i r0 = _mm512_add_epi32(offset, _mm512_mullo_epi32(wrapIndex16<kWT>(yi, height, wt), width));
   const __m512i r1 =
-      _mm512_add_epi32(offset, _mm512_mullo_epi32(wrapIndex16(_mm512_add_epi32(yi, one), height, wt), width));
+      _mm512_add_epi32(offset, _mm512_mullo_epi32(wrapIndex16<kWT>(_mm512_add_epi32(yi, one), height, wt), width));
   _mm512_store_si512(taps[0], _mm512_add_epi32(r0, x0));
   _mm512_store_si512(taps[1], _mm512_add_epi32(r0, x1));
   _mm512_store_si512(taps[2], _mm512_add_epi32(r1, x0));
@@ -500,22 +511,20 @@ PALSIM_AVX512 __m512 dot3(__m512 ax, __m512 ay, __m512 az, __m512 bx, __m512 by,
 
 // lookupScalar for 16 lanes: the binding is gathered from 16-word records at `records` (words
 // uv_word .. uv_word + 5, tpm_word, slot_word, info_word, size_word) for record indices `index`.
-PALSIM_AVX512 void lookup16(const std::int32_t* level_offset, const void* records, __m512i index, int uv_word,
-                            int tpm_word, int slot_word, int info_word, int size_word, __m512 t, __m512 footprint,
-                            __m512 inv_cos, __m512 bu, __m512 bv, __m512 bw, GrayLookup* q) {
-  const __m512i slot = gatherI<16>(records, index, slot_word);
-  const __m512i info = gatherI<16>(records, index, info_word);
-  const __m512i size = gatherI<16>(records, index, size_word);
+template <int kWS, int kWT>
+PALSIM_AVX512 void lookupCore16(const std::int32_t* level_offset, const void* records, __m512i index, int uv_word,
+                                int tpm_word, __m512i slot, __m512i info, __m512i size, __m512 t, __m512 footprint,
+                                __m512 inv_cos, __m512 bu, __m512 bv, __m512 bw, GrayLookup* q) {
   const __m512i byte = splatI(0xff), half = splatI(0xffff);
   const __m512i last_level = _mm512_and_si512(info, byte);
   const __m512i ws = _mm512_and_si512(_mm512_srli_epi32(info, 8), byte);
   const __m512i wt = _mm512_and_si512(_mm512_srli_epi32(info, 16), byte);
   const __m512i w0 = _mm512_and_si512(size, half);
   const __m512i h0 = _mm512_and_si512(_mm512_srli_epi32(size, 16), half);
-  const __m512 u = reduceCoord16(interp(bw, bu, bv, gatherF<16>(records, index, uv_word),
+  const __m512 u = reduceCoord16<kWS>(interp(bw, bu, bv, gatherF<16>(records, index, uv_word),
                                         gatherF<16>(records, index, uv_word + 2), gatherF<16>(records, index, uv_word + 4)),
                                  ws);
-  const __m512 v = reduceCoord16(interp(bw, bu, bv, gatherF<16>(records, index, uv_word + 1),
+  const __m512 v = reduceCoord16<kWT>(interp(bw, bu, bv, gatherF<16>(records, index, uv_word + 1),
                                         gatherF<16>(records, index, uv_word + 3), gatherF<16>(records, index, uv_word + 5)),
                                  wt);
   const __m512 texels = _mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(t, footprint), gatherF<16>(records, index, tpm_word)),
@@ -529,8 +538,41 @@ PALSIM_AVX512 void lookup16(const std::int32_t* level_offset, const void* record
   const __mmask16 blend = _mm512_cmplt_epi32_mask(l0, last_level);
   _mm512_store_ps(q->frac, _mm512_maskz_sub_ps(blend, lc, _mm512_cvtepi32_ps(l0)));
   const __m512i l1 = _mm512_mask_add_epi32(l0, blend, l0, splatI(1));
-  taps16(level_offset, slot, l0, w0, h0, u, v, ws, wt, q->taps, q->ax[0], q->ay[0], &q->adjacent[0]);
-  taps16(level_offset, slot, l1, w0, h0, u, v, ws, wt, q->taps + 4, q->ax[1], q->ay[1], &q->adjacent[1]);
+  taps16<kWS, kWT>(level_offset, slot, l0, w0, h0, u, v, ws, wt, q->taps, q->ax[0], q->ay[0], &q->adjacent[0]);
+  taps16<kWS, kWT>(level_offset, slot, l1, w0, h0, u, v, ws, wt, q->taps + 4, q->ax[1], q->ay[1], &q->adjacent[1]);
+}
+
+// lookupCore16 with the wrap modes fixed when all `lanes` share them (the usual case: one material
+// per packet), per lane otherwise. The other lanes then wrap with those modes too: their indices stay
+// inside their texture, and their results are not used.
+PALSIM_AVX512 void lookup16(const std::int32_t* level_offset, const void* records, __m512i index, int uv_word,
+                            int tpm_word, int slot_word, int info_word, int size_word, __m512 t, __m512 footprint,
+                            __m512 inv_cos, __m512 bu, __m512 bv, __m512 bw, std::uint32_t lanes, GrayLookup* q) {
+  const __m512i slot = gatherI<16>(records, index, slot_word);
+  const __m512i info = gatherI<16>(records, index, info_word);
+  const __m512i size = gatherI<16>(records, index, size_word);
+  int modes = -1;  // ws | wt << 8 if uniform
+  if (lanes != 0) {
+    alignas(64) std::int32_t word[kPacketLanes];
+    _mm512_store_si512(word, info);
+    const std::int32_t wraps = (word[__builtin_ctz(lanes)] >> 8) & 0xffff;
+    const __mmask16 same = _mm512_cmpeq_epi32_mask(_mm512_and_si512(_mm512_srli_epi32(info, 8), splatI(0xffff)),
+                                                   splatI(wraps));
+    if ((~std::uint32_t(same) & lanes) == 0) modes = wraps;
+  }
+  switch (modes) {
+#define PALSIM_LOOKUP_CASE(S, T)                                                                                  \
+  case (S) | ((T) << 8):                                                                                          \
+    return lookupCore16<S, T>(level_offset, records, index, uv_word, tpm_word, slot, info, size, t, footprint,   \
+                              inv_cos, bu, bv, bw, q);
+    PALSIM_LOOKUP_CASE(0, 0)
+    PALSIM_LOOKUP_CASE(1, 1)
+    PALSIM_LOOKUP_CASE(2, 2)
+#undef PALSIM_LOOKUP_CASE
+    default:
+      return lookupCore16<-1, -1>(level_offset, records, index, uv_word, tpm_word, slot, info, size, t, footprint,
+                                  inv_cos, bu, bv, bw, q);
+  }
 }
 
 // The trilinear value of a lookup (Y16 units).
@@ -586,11 +628,11 @@ __attribute__((target("avx512f"))) void prepareGrayPacketAvx512(const GrayTables
   const __m512 bu = _mm512_loadu_ps(rh.hit.u), bv = _mm512_loadu_ps(rh.hit.v);
   const __m512 bw = _mm512_sub_ps(_mm512_sub_ps(splat(1.f), bu), bv);
   const __m512 footprint = _mm512_loadu_ps(footprint_rad);
-  lookup16(tb.level_offset.data(), tris, tri, 6, 5, 12, 14, 15, t, footprint, inv_cos, bu, bv, bw, &st->base);
   const __m512i info = gatherI<16>(tris, tri, 14);
   const __mmask16 general = _mm512_test_epi32_mask(info, splatI(kGrayGeneral));
   const __m512i emissive = gatherI<16>(tris, tri, 13);
   const __mmask16 shade = static_cast<__mmask16>(valid & ~general);
+  lookup16(tb.level_offset.data(), tris, tri, 6, 5, 12, 14, 15, t, footprint, inv_cos, bu, bv, bw, shade, &st->base);
   const __mmask16 emissive_lanes = _mm512_mask_cmpneq_epi32_mask(shade, emissive, _mm512_setzero_si512());
   _mm512_store_ps(st->albedo, gatherF<16>(tris, tri, 3));
   _mm512_store_ps(st->emission_factor, gatherF<16>(tris, tri, 4));
@@ -600,7 +642,7 @@ __attribute__((target("avx512f"))) void prepareGrayPacketAvx512(const GrayTables
   st->emissive_lanes = std::uint32_t(emissive_lanes);
   if (emissive_lanes != 0)
     lookup16(tb.level_offset.data(), tb.emissive.data(), emissive, 0, 6, 7, 8, 9, t, footprint, inv_cos, bu, bv, bw,
-             &st->emission);
+             emissive_lanes, &st->emission);
   prefetchTexels(tb.luminance.data(), st->base, st->shade_lanes);
   prefetchTexels(tb.luminance.data(), st->emission, st->emissive_lanes);
 }

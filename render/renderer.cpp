@@ -551,7 +551,8 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   // The packet path is a software pipeline over the packets of a chunk, three in flight: packet k is
   // traced (and its triangle records prefetched), packet k - 1 prepared (its texels prefetched) and
   // packet k - 2 finished, so the memory latency of records and texels hides behind the tracing.
-  constexpr int kSlots = 3;
+  constexpr size_t kPrepareLag = 1, kFinishLag = 2;  // packets between tracing and each half (3 was no faster)
+  constexpr size_t kSlots = kFinishLag + 1;
   struct Slot {
     Packet pk;  // Embree leaves the rays' origins and directions as they were set
     alignas(64) float footprint[kPacket];
@@ -638,8 +639,8 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
             if (!packets) {
               finish(sl);
             } else {
-              if (filled >= 1) prepare(slots[(filled - 1) % kSlots]);
-              if (filled >= 2) finish(slots[(filled - 2) % kSlots]);
+              if (filled >= kPrepareLag) prepare(slots[(filled - kPrepareLag) % kSlots]);
+              if (filled >= kFinishLag) finish(slots[(filled - kFinishLag) % kSlots]);
             }
             ++filled;
           };
@@ -683,9 +684,8 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
           }
           if (cur->lanes > 0) submit();
           if (packets) {  // drain the pipeline
-            if (filled >= 1) prepare(slots[(filled - 1) % kSlots]);
-            if (filled >= 2) finish(slots[(filled - 2) % kSlots]);
-            if (filled >= 1) finish(slots[(filled - 1) % kSlots]);
+            for (size_t k = filled > kPrepareLag ? filled - kPrepareLag : 0; k < filled; ++k) prepare(slots[k % kSlots]);
+            for (size_t k = filled > kFinishLag ? filled - kFinishLag : 0; k < filled; ++k) finish(slots[k % kSlots]);
           }
           Packet& pk = slots[0].pk;
           // Geometry along the pixel-centre rays at each row's time.

@@ -48,8 +48,13 @@ Fixture makeFixture(std::mt19937& rng) {
   f.textures.push_back(randomTexture(rng, 37, 23, clamp));
   f.textures.push_back(randomTexture(rng, 5, 128, mirror));
   f.textures.push_back(randomTexture(rng, 16, 16, flat));
+  scenes::Sampler clamp2, mirror2;  // one wrap mode on both axes (the AVX-512 kernel's fixed-mode cases)
+  clamp2.wrap_s = clamp2.wrap_t = WrapMode::kClampToEdge;
+  mirror2.wrap_s = mirror2.wrap_t = WrapMode::kMirroredRepeat;
+  f.textures.push_back(randomTexture(rng, 8, 8, clamp2));
+  f.textures.push_back(randomTexture(rng, 12, 6, mirror2));
   const Eigen::Vector3f white = Eigen::Vector3f::Ones();
-  f.slots = {{0, white}, {1, white}, {2, white}, {3, white},
+  f.slots = {{0, white}, {1, white}, {2, white}, {3, white}, {4, white}, {5, white},
              {0, Eigen::Vector3f(0.9f, 0.3f, 0.1f)}, {2, Eigen::Vector3f(1.f, 0.97f, 0.9f)}};
   for (size_t k = 0; k < f.slots.size(); ++k)
     EXPECT_EQ(render::detail::addGrayTexture(f.textures[f.slots[k].first], f.slots[k].second, &f.tables), int(k) + 1);
@@ -215,6 +220,22 @@ TEST(GrayPacket, PortableKernelEqualsTheFormula) {
               max_err, std::ldexp(1.0, -16), textured);
 }
 
+// A packet whose hits are all on triangles of one texture slot (one material per packet, the usual
+// case, for which the AVX-512 kernel fixes the wrap modes at compile time); some lanes miss.
+void uniformPacket(std::mt19937& rng, const Fixture& f, int slot, RTCRayHit16* rh, float* footprint) {
+  randomPacket(rng, rh, footprint);
+  std::vector<int> tris;  // global record indices with that slot
+  for (size_t i = 1; i < f.tables.tris.size(); ++i)
+    if (f.tables.tris[i].texture == slot) tris.push_back(int(i));
+  ASSERT_FALSE(tris.empty());
+  for (int l = 0; l < kPacketLanes; ++l) {
+    if (rh->hit.geomID[l] == RTC_INVALID_GEOMETRY_ID) continue;
+    const int g = tris[rng() % tris.size()];
+    rh->hit.geomID[l] = g < 51 ? 0 : 1;
+    rh->hit.primID[l] = unsigned(g - (g < 51 ? 1 : 51));
+  }
+}
+
 TEST(GrayPacket, Avx512KernelEqualsThePortableOneBitForBit) {
   if (!render::detail::grayPacketAvx512Available()) GTEST_SKIP() << "this CPU has no AVX-512F";
   std::mt19937 rng(11);
@@ -222,7 +243,11 @@ TEST(GrayPacket, Avx512KernelEqualsThePortableOneBitForBit) {
   RTCRayHit16 rh;
   alignas(64) float footprint[kPacketLanes], a[kPacketLanes], b[kPacketLanes];
   for (int k = 0; k < 50000; ++k) {
-    randomPacket(rng, &rh, footprint);
+    // Mixed packets, and packets of one slot each (repeat, clamp / mirror, mirror / clamp, ...).
+    if (k % 2 == 0)
+      randomPacket(rng, &rh, footprint);
+    else
+      uniformPacket(rng, f, 1 + (k / 2) % int(f.slots.size()), &rh, footprint);
     std::uint32_t ga = 0, gb = 0;
     shadeScalar(f, rh, footprint, a, &ga);
     shadeAvx512(f, rh, footprint, b, &gb);
