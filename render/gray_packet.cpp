@@ -511,24 +511,53 @@ PALSIM_AVX512 __m512 dot3(__m512 ax, __m512 ay, __m512 az, __m512 bx, __m512 by,
 
 // lookupScalar for 16 lanes: the binding is gathered from 16-word records at `records` (words
 // uv_word .. uv_word + 5, tpm_word, slot_word, info_word, size_word) for record indices `index`.
+// The 16 records of a packet's hits, loaded whole (one cache line each) and transposed: col[k] holds
+// word k of every lane's record. 64 shuffles instead of 16 gathers.
+PALSIM_AVX512 void loadRecords16(const GrayTri* tris, __m512i tri, __m512i* col) {
+  alignas(64) std::int32_t index[kPacketLanes];
+  _mm512_store_si512(index, tri);
+  __m512i r[16], t[16];
+  for (int l = 0; l < 16; ++l) r[l] = _mm512_load_si512(tris + index[l]);
+  for (int i = 0; i < 8; ++i) {  // t[2i], t[2i + 1]: rows 2i, 2i + 1 interleaved by 32-bit words
+    t[2 * i] = _mm512_unpacklo_epi32(r[2 * i], r[2 * i + 1]);
+    t[2 * i + 1] = _mm512_unpackhi_epi32(r[2 * i], r[2 * i + 1]);
+  }
+  for (int g = 0; g < 4; ++g) {  // r[4g + m]: rows 4g..4g+3 of word m of each 128-bit lane
+    r[4 * g + 0] = _mm512_unpacklo_epi64(t[4 * g], t[4 * g + 2]);
+    r[4 * g + 1] = _mm512_unpackhi_epi64(t[4 * g], t[4 * g + 2]);
+    r[4 * g + 2] = _mm512_unpacklo_epi64(t[4 * g + 1], t[4 * g + 3]);
+    r[4 * g + 3] = _mm512_unpackhi_epi64(t[4 * g + 1], t[4 * g + 3]);
+  }
+  for (int m = 0; m < 4; ++m) {  // the 128-bit lanes to their places
+    const __m512i v = _mm512_shuffle_i32x4(r[m], r[4 + m], 0x88), v1 = _mm512_shuffle_i32x4(r[m], r[4 + m], 0xdd);
+    const __m512i w = _mm512_shuffle_i32x4(r[8 + m], r[12 + m], 0x88),
+                  w1 = _mm512_shuffle_i32x4(r[8 + m], r[12 + m], 0xdd);
+    col[m] = _mm512_shuffle_i32x4(v, w, 0x88);
+    col[8 + m] = _mm512_shuffle_i32x4(v, w, 0xdd);
+    col[4 + m] = _mm512_shuffle_i32x4(v1, w1, 0x88);
+    col[12 + m] = _mm512_shuffle_i32x4(v1, w1, 0xdd);
+  }
+}
+
+// What a lookup reads of its record (GrayTri or GrayEmissive), one vector per field.
+struct Binding16 {
+  __m512 uv[6], tpm;
+  __m512i slot, info, size;
+};
+
 template <int kWS, int kWT>
-PALSIM_AVX512 void lookupCore16(const std::int32_t* level_offset, const void* records, __m512i index, int uv_word,
-                                int tpm_word, __m512i slot, __m512i info, __m512i size, __m512 t, __m512 footprint,
+PALSIM_AVX512 void lookupCore16(const std::int32_t* level_offset, const Binding16& B, __m512 t, __m512 footprint,
                                 __m512 inv_cos, __m512 bu, __m512 bv, __m512 bw, GrayLookup* q) {
+  const __m512i slot = B.slot, info = B.info, size = B.size;
   const __m512i byte = splatI(0xff), half = splatI(0xffff);
   const __m512i last_level = _mm512_and_si512(info, byte);
   const __m512i ws = _mm512_and_si512(_mm512_srli_epi32(info, 8), byte);
   const __m512i wt = _mm512_and_si512(_mm512_srli_epi32(info, 16), byte);
   const __m512i w0 = _mm512_and_si512(size, half);
   const __m512i h0 = _mm512_and_si512(_mm512_srli_epi32(size, 16), half);
-  const __m512 u = reduceCoord16<kWS>(interp(bw, bu, bv, gatherF<16>(records, index, uv_word),
-                                        gatherF<16>(records, index, uv_word + 2), gatherF<16>(records, index, uv_word + 4)),
-                                 ws);
-  const __m512 v = reduceCoord16<kWT>(interp(bw, bu, bv, gatherF<16>(records, index, uv_word + 1),
-                                        gatherF<16>(records, index, uv_word + 3), gatherF<16>(records, index, uv_word + 5)),
-                                 wt);
-  const __m512 texels = _mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(t, footprint), gatherF<16>(records, index, tpm_word)),
-                                      _mm512_sqrt_ps(inv_cos));
+  const __m512 u = reduceCoord16<kWS>(interp(bw, bu, bv, B.uv[0], B.uv[2], B.uv[4]), ws);
+  const __m512 v = reduceCoord16<kWT>(interp(bw, bu, bv, B.uv[1], B.uv[3], B.uv[5]), wt);
+  const __m512 texels = _mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(t, footprint), B.tpm), _mm512_sqrt_ps(inv_cos));
   const __mmask16 positive = _mm512_cmp_ps_mask(texels, _mm512_setzero_ps(), _CMP_GT_OQ);
   const __m512 lod = _mm512_mask_blend_ps(positive, splat(-16.f), log2Positive16(texels));
   const __m512 last = _mm512_cvtepi32_ps(last_level);
@@ -545,12 +574,9 @@ PALSIM_AVX512 void lookupCore16(const std::int32_t* level_offset, const void* re
 // lookupCore16 with the wrap modes fixed when all `lanes` share them (the usual case: one material
 // per packet), per lane otherwise. The other lanes then wrap with those modes too: their indices stay
 // inside their texture, and their results are not used.
-PALSIM_AVX512 void lookup16(const std::int32_t* level_offset, const void* records, __m512i index, int uv_word,
-                            int tpm_word, int slot_word, int info_word, int size_word, __m512 t, __m512 footprint,
+PALSIM_AVX512 void lookup16(const std::int32_t* level_offset, const Binding16& B, __m512 t, __m512 footprint,
                             __m512 inv_cos, __m512 bu, __m512 bv, __m512 bw, std::uint32_t lanes, GrayLookup* q) {
-  const __m512i slot = gatherI<16>(records, index, slot_word);
-  const __m512i info = gatherI<16>(records, index, info_word);
-  const __m512i size = gatherI<16>(records, index, size_word);
+  const __m512i info = B.info;
   int modes = -1;  // ws | wt << 8 if uniform
   if (lanes != 0) {
     alignas(64) std::int32_t word[kPacketLanes];
@@ -563,15 +589,13 @@ PALSIM_AVX512 void lookup16(const std::int32_t* level_offset, const void* record
   switch (modes) {
 #define PALSIM_LOOKUP_CASE(S, T)                                                                                  \
   case (S) | ((T) << 8):                                                                                          \
-    return lookupCore16<S, T>(level_offset, records, index, uv_word, tpm_word, slot, info, size, t, footprint,   \
-                              inv_cos, bu, bv, bw, q);
+    return lookupCore16<S, T>(level_offset, B, t, footprint, inv_cos, bu, bv, bw, q);
     PALSIM_LOOKUP_CASE(0, 0)
     PALSIM_LOOKUP_CASE(1, 1)
     PALSIM_LOOKUP_CASE(2, 2)
 #undef PALSIM_LOOKUP_CASE
     default:
-      return lookupCore16<-1, -1>(level_offset, records, index, uv_word, tpm_word, slot, info, size, t, footprint,
-                                  inv_cos, bu, bv, bw, q);
+      return lookupCore16<-1, -1>(level_offset, B, t, footprint, inv_cos, bu, bv, bw, q);
   }
 }
 
@@ -596,7 +620,10 @@ __attribute__((target("avx512f"))) void prepareGrayPacketAvx512(const GrayTables
 
   const __m512 dx = _mm512_loadu_ps(rh.ray.dir_x), dy = _mm512_loadu_ps(rh.ray.dir_y),
                dz = _mm512_loadu_ps(rh.ray.dir_z), t = _mm512_loadu_ps(rh.ray.tfar);
-  __m512 nx = gatherF<16>(tris, tri, 0), ny = gatherF<16>(tris, tri, 1), nz = gatherF<16>(tris, tri, 2);
+  __m512i col[16];
+  loadRecords16(tris, tri, col);
+#define F(k) _mm512_castsi512_ps(col[k])
+  __m512 nx = F(0), ny = F(1), nz = F(2);
   const __m512 c = dot3(nx, ny, nz, dx, dy, dz);
   const __m512 flip = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(c, _mm512_setzero_ps(), _CMP_GT_OQ), splat(1.f),
                                            splat(-1.f));
@@ -628,21 +655,35 @@ __attribute__((target("avx512f"))) void prepareGrayPacketAvx512(const GrayTables
   const __m512 bu = _mm512_loadu_ps(rh.hit.u), bv = _mm512_loadu_ps(rh.hit.v);
   const __m512 bw = _mm512_sub_ps(_mm512_sub_ps(splat(1.f), bu), bv);
   const __m512 footprint = _mm512_loadu_ps(footprint_rad);
-  const __m512i info = gatherI<16>(tris, tri, 14);
+  const __m512i info = col[14];
   const __mmask16 general = _mm512_test_epi32_mask(info, splatI(kGrayGeneral));
-  const __m512i emissive = gatherI<16>(tris, tri, 13);
+  const __m512i emissive = col[13];
   const __mmask16 shade = static_cast<__mmask16>(valid & ~general);
-  lookup16(tb.level_offset.data(), tris, tri, 6, 5, 12, 14, 15, t, footprint, inv_cos, bu, bv, bw, shade, &st->base);
+  Binding16 base;
+  for (int k = 0; k < 6; ++k) base.uv[k] = F(6 + k);
+  base.tpm = F(5);
+  base.slot = col[12];
+  base.info = info;
+  base.size = col[15];
+  lookup16(tb.level_offset.data(), base, t, footprint, inv_cos, bu, bv, bw, shade, &st->base);
   const __mmask16 emissive_lanes = _mm512_mask_cmpneq_epi32_mask(shade, emissive, _mm512_setzero_si512());
-  _mm512_store_ps(st->albedo, gatherF<16>(tris, tri, 3));
-  _mm512_store_ps(st->emission_factor, gatherF<16>(tris, tri, 4));
+  _mm512_store_ps(st->albedo, F(3));
+  _mm512_store_ps(st->emission_factor, F(4));
   _mm512_store_ps(st->irradiance, irr);
   st->general_lanes = std::uint32_t(general);
   st->shade_lanes = std::uint32_t(shade);
   st->emissive_lanes = std::uint32_t(emissive_lanes);
-  if (emissive_lanes != 0)
-    lookup16(tb.level_offset.data(), tb.emissive.data(), emissive, 0, 6, 7, 8, 9, t, footprint, inv_cos, bu, bv, bw,
-             emissive_lanes, &st->emission);
+  if (emissive_lanes != 0) {
+    const GrayEmissive* em = tb.emissive.data();
+    Binding16 e;
+    for (int k = 0; k < 6; ++k) e.uv[k] = gatherF<16>(em, emissive, k);
+    e.tpm = gatherF<16>(em, emissive, 6);
+    e.slot = gatherI<16>(em, emissive, 7);
+    e.info = gatherI<16>(em, emissive, 8);
+    e.size = gatherI<16>(em, emissive, 9);
+    lookup16(tb.level_offset.data(), e, t, footprint, inv_cos, bu, bv, bw, emissive_lanes, &st->emission);
+  }
+#undef F
   prefetchTexels(tb.luminance.data(), st->base, st->shade_lanes);
   prefetchTexels(tb.luminance.data(), st->emission, st->emissive_lanes);
 }
