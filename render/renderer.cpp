@@ -8,12 +8,14 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <map>
 #include <set>
 #include <tuple>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <stdexcept>
 
 #include "render/gray_packet.h"
@@ -523,22 +525,33 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   }
   auto luma = [](const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); };
   // 8-bit encoding with gamma: code = round(255 (d / 255)^(1 / gamma)), found exactly as the number
-  // of code thresholds th[k] = 255 ((k - 0.5) / 255)^gamma at or below d: a table gives the code at
-  // the start of d's 1/16-DN bin, then the few thresholds inside the bin are stepped over.
+  // of code thresholds th[k] = 255 ((k - 0.5) / 255)^gamma at or below d. A table gives the code at
+  // the start of d's bin, then the thresholds inside the bin are stepped over, a fixed number of
+  // steps without branches. The bins are logarithmic (the top bits of d's float pattern, 1/256 of
+  // an octave each), so that a bin holds at most about 255/256/gamma codes: for gamma >= 1, one step.
   std::array<float, 256> th;
   for (int k = 1; k <= 255; ++k) th[k - 1] = float(255.0 * std::pow((k - 0.5) / 255.0, sensor.gamma));
   th[255] = std::numeric_limits<float>::infinity();
-  constexpr int kBinsPerDn = 16;
-  std::array<std::uint8_t, 255 * kBinsPerDn + 1> start_code;
-  for (size_t b = 0, code = 0; b < start_code.size(); ++b) {
-    while (code < 255 && float(b) / kBinsPerDn >= th[code]) ++code;
+  constexpr int kBinShift = 15;
+  constexpr std::uint32_t kFirstBin = std::bit_cast<std::uint32_t>(0x1p-14f) >> kBinShift;  // below: bin 0
+  constexpr std::uint32_t kBins = (std::bit_cast<std::uint32_t>(256.f) >> kBinShift) - kFirstBin + 1;
+  std::array<std::uint8_t, kBins> start_code;
+  int steps = 0;
+  for (std::uint32_t b = 0, code = 0; b < kBins; ++b) {
+    const float edge = b == 0 ? 0.f : std::bit_cast<float>((b + kFirstBin) << kBinShift);
+    const float next = std::bit_cast<float>((b + 1 + kFirstBin) << kBinShift);
+    while (code < 255 && edge >= th[code]) ++code;
     start_code[b] = std::uint8_t(code);
+    int inside = 0;
+    while (code + inside < 255 && th[code + inside] < next) ++inside;
+    steps = std::max(steps, inside);
   }
   const bool linear = sensor.gamma == 1.0;
   auto encode = [&](float d) -> std::uint8_t {  // d in [0, 255]
     if (linear) return std::uint8_t(d + 0.5f);
-    int code = start_code[size_t(d * kBinsPerDn)];
-    while (d >= th[code]) ++code;
+    const std::uint32_t bin = std::bit_cast<std::uint32_t>(d) >> kBinShift;
+    int code = start_code[bin > kFirstBin ? bin - kFirstBin : 0];
+    for (int k = 0; k < steps; ++k) code += d >= th[code] ? 1 : 0;
     return std::uint8_t(code);
   };
 
@@ -648,13 +661,16 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
           cur->lanes = 0;
           if (one_pose) {  // global shutter, no blur: 16 consecutive samples per packet, one rotation
             const size_t s0 = p0 * size_t(rays.spp), s1 = (p0 + np) * size_t(rays.spp);
+            std::uint32_t pixel_in_chunk = 0;
+            int sample_in_pixel = 0;
             for (size_t sample = s0; sample < s1; sample += kPacket) {
               const int n = int(std::min<size_t>(kPacket, s1 - sample));
               detail::setRotatedRays(R_row.data(), p_one.data(), rays.origin[sample].data(),
                                      rays.direction[sample].data(), n, &cur->pk.rh, cur->pk.valid);
-              for (int l = 0; l < n; ++l) {
-                cur->pk.pixel[l] = std::uint32_t((sample + l) / size_t(rays.spp) - p0);
-                cur->footprint[l] = rays.footprint_rad[sample + l];
+              std::memcpy(cur->footprint, rays.footprint_rad + sample, size_t(n) * sizeof(float));
+              for (int l = 0; l < n; ++l) {  // pixel in the chunk, without a division per lane
+                cur->pk.pixel[l] = pixel_in_chunk;
+                if (++sample_in_pixel == rays.spp) sample_in_pixel = 0, ++pixel_in_chunk;
               }
               cur->lanes = n;
               submit();

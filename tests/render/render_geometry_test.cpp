@@ -501,19 +501,27 @@ TEST(RenderShading, GammaEncodingMatchesTheFormula) {
   render::RenderOptions opt;
   opt.shading.ambient.setZero();
   opt.shading.point_lights.clear();
-  opt.sensor.gamma = 2.2;
   render::RenderOutput out;
-  for (int i = 0; i <= 400; ++i) {
-    opt.sensor.exposure = i / 400.0;
-    renderer.render(sequence::viewOf(table), [](std::int64_t) { return Eigen::Isometry3d::Identity(); }, 0, opt, &out);
-    const double d = 255.0 * opt.sensor.exposure;
-    const int expected = int(std::lround(255.0 * std::pow(d / 255.0, 1 / 2.2)));
-    const size_t px = table.pixel_index[table.pixelCount() / 2];
-    // Float radiance may differ from the double formula by ~1e-5 DN: allow the code on either side
-    // only when d sits within 1e-4 DN of a rounding threshold.
-    const double y = 255.0 * std::pow(d / 255.0, 1 / 2.2);
-    if (std::abs(y - std::floor(y) - 0.5) > 1e-4) {
-      ASSERT_EQ(int(out.image[px]), expected) << "exposure " << opt.sensor.exposure;
+  // Linear steps over the whole range and log steps into the dark codes (where a gamma curve packs
+  // many codes per DN), for a usual gamma and one below 1.
+  std::vector<double> exposures;
+  for (int i = 0; i <= 400; ++i) exposures.push_back(i / 400.0);
+  for (int i = 0; i <= 300; ++i) exposures.push_back(std::pow(10.0, -6.0 + 6.0 * i / 300.0));
+  for (const double gamma : {2.2, 0.6}) {
+    opt.sensor.gamma = gamma;
+    for (const double exposure : exposures) {
+      opt.sensor.exposure = exposure;
+      renderer.render(sequence::viewOf(table), [](std::int64_t) { return Eigen::Isometry3d::Identity(); }, 0, opt,
+                      &out);
+      const double d = 255.0 * opt.sensor.exposure;
+      const double y = 255.0 * std::pow(d / 255.0, 1 / gamma);
+      const int expected = int(std::lround(y));
+      const size_t px = table.pixel_index[table.pixelCount() / 2];
+      // Float radiance may differ from the double formula by ~1e-5 DN (relative 1e-7): allow the
+      // code on either side only when y sits that close to a rounding threshold.
+      if (std::abs(y - std::floor(y) - 0.5) > 1e-4 + 1e-6 * y / gamma) {
+        ASSERT_EQ(int(out.image[px]), expected) << "gamma " << gamma << " exposure " << exposure;
+      }
     }
   }
 }
