@@ -6,6 +6,8 @@
 // clones would have) and uses no approximate instructions and no libm call but sqrt (exact in
 // IEEE 754): every clone gives the same bits, lane by lane, as the scalar baseline.
 #include "render/gray_packet.h"
+#include "render/fast_math.h"
+#include "render/noise.h"
 
 #include <algorithm>
 #include <bit>
@@ -21,28 +23,6 @@ namespace palsim::render::detail {
 namespace {
 
 constexpr int K = kPacketLanes;
-
-// floor() as an int for |x| < 2^31 (callers keep x far inside).
-inline int floorToInt(float x) {
-  const int i = int(x);
-  return i - int(x < float(i));
-}
-
-// log2(x) for x > 0: exponent plus an odd series in z = (m - 1) / (m + 1), m in [sqrt(1/2), sqrt(2)):
-// log2 m = (2 / ln 2) (z + z^3/3 + ... + z^9/9), |z| <= 0.1716, truncation error < 1e-8. Only
-// selects the mip level, so 1e-7 is ample; what matters is that it is the same in every clone.
-inline float log2Positive(float x) {
-  const std::int32_t bits = std::bit_cast<std::int32_t>(x);
-  std::int32_t e = ((bits >> 23) & 0xff) - 127;
-  float m = std::bit_cast<float>((bits & 0x007fffff) | 0x3f800000);  // [1, 2)
-  const bool high = m > 1.41421356f;
-  m = high ? 0.5f * m : m;
-  e += high ? 1 : 0;
-  const float z = (m - 1.f) / (m + 1.f), z2 = z * z;
-  const float series =
-      z * (2.88539008f + z2 * (0.961796694f + z2 * (0.577078016f + z2 * (0.412198583f + z2 * 0.320598898f))));
-  return float(e) + series;
-}
 
 // A texture coordinate reduced to one period of its wrap mode (as scenes::Texture does): [0, 1]
 // repeat, [-1, 2] clamp, [0, 2] mirrored repeat; NaN, Inf and |u| >= 2^23 -> 0 (clamp: NaN -> 0).
@@ -721,6 +701,28 @@ void finishGrayPacketAvx512(const GrayTables& tb, const GrayPacketState& state, 
 }
 #endif
 
+void sensorGray16Scalar(const GraySensor& S, const float* acc, const float* vignetting,
+                        const std::uint32_t* pixel_index, int n, std::uint8_t* codes) {
+  const FrameNoise noise = FrameNoise::fromKeys(S.key_a, S.key_b);
+  for (int l = 0; l < n; ++l) {
+    float s = acc[l] * (S.scale * vignetting[l]);
+    float shot_draw = 0, read_draw = 0;
+    if (S.shot || S.read) noise.normals(pixel_index[l], 0, &shot_draw, &read_draw);
+    if (S.shot) s += std::sqrt(std::max(0.f, s) * S.inv_electrons_per_dn) * shot_draw;
+    float d = S.gain * s;
+    if (S.read) d += S.read_noise * read_draw;
+    d = std::clamp(d, 0.f, 255.f);
+    if (S.linear) {
+      codes[l] = std::uint8_t(d + 0.5f);
+      continue;
+    }
+    const std::uint32_t bin = std::bit_cast<std::uint32_t>(d) >> S.bin_shift;
+    int code = S.start_code[bin > S.first_bin ? bin - S.first_bin : 0];
+    for (int k = 0; k < S.steps; ++k) code += d >= S.thresholds[code] ? 1 : 0;
+    codes[l] = std::uint8_t(code);
+  }
+}
+
 namespace {
 void setRotatedRaysScalar(const float* R, const float* p, const float* o, const float* d, int n, RTCRayHit16* rh,
                           int* valid) {
@@ -797,9 +799,105 @@ __attribute__((target("avx512f"))) void setRotatedRaysAvx512(const float* R, con
   _mm512_storeu_si512(rh->hit.geomID, _mm512_set1_epi32(-1));
   _mm512_storeu_si512(valid, _mm512_set1_epi32(-1));
 }
+
+__attribute__((target("avx512f"), always_inline)) inline __m512i hash32x16(__m512i x) {
+  x = _mm512_xor_si512(x, _mm512_srli_epi32(x, 16));
+  x = _mm512_mullo_epi32(x, _mm512_set1_epi32(std::int32_t(0x7feb352du)));
+  x = _mm512_xor_si512(x, _mm512_srli_epi32(x, 15));
+  x = _mm512_mullo_epi32(x, _mm512_set1_epi32(std::int32_t(0x846ca68bu)));
+  return _mm512_xor_si512(x, _mm512_srli_epi32(x, 16));
+}
+
+// k + z acc: one Horner step, as the scalar polynomial evaluates it.
+__attribute__((target("avx512f"), always_inline)) inline __m512 horner16(__m512 z, __m512 acc, float k) {
+  return _mm512_add_ps(_mm512_set1_ps(k), _mm512_mul_ps(z, acc));
+}
+
+// fast_math.h's cosSinTurn, 16 lanes.
+__attribute__((target("avx512f"), always_inline)) inline void cosSinTurn16(__m512 u, __m512* c, __m512* s) {
+  const __m512 x = _mm512_mul_ps(_mm512_set1_ps(4.f), u);
+  const __m512i q = _mm512_cvttps_epi32(x);
+  const __m512 a = _mm512_mul_ps(_mm512_sub_ps(x, _mm512_cvtepi32_ps(q)), _mm512_set1_ps(1.57079633f));
+  const __m512 a2 = _mm512_mul_ps(a, a);
+  __m512 ca = _mm512_set1_ps(2.08767570e-9f);
+  ca = horner16(a2, ca, -2.75573192e-7f);
+  ca = horner16(a2, ca, 2.48015873e-5f);
+  ca = horner16(a2, ca, -1.38888889e-3f);
+  ca = horner16(a2, ca, 4.16666667e-2f);
+  ca = horner16(a2, ca, -0.5f);
+  ca = horner16(a2, ca, 1.f);
+  __m512 sa = _mm512_set1_ps(-2.50521084e-8f);
+  sa = horner16(a2, sa, 2.75573192e-6f);
+  sa = horner16(a2, sa, -1.98412698e-4f);
+  sa = horner16(a2, sa, 8.33333333e-3f);
+  sa = horner16(a2, sa, -0.166666667f);
+  sa = horner16(a2, sa, 1.f);
+  sa = _mm512_mul_ps(a, sa);
+  const __m512i quadrant = _mm512_and_si512(q, _mm512_set1_epi32(3));
+  const __mmask16 q1 = _mm512_cmpeq_epi32_mask(quadrant, _mm512_set1_epi32(1));
+  const __mmask16 q2 = _mm512_cmpeq_epi32_mask(quadrant, _mm512_set1_epi32(2));
+  const __mmask16 q3 = _mm512_cmpeq_epi32_mask(quadrant, _mm512_set1_epi32(3));
+  const __m512i sign = _mm512_set1_epi32(std::int32_t(0x80000000u));  // -x, as the scalar negation
+  const __m512 nca = _mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(ca), sign));
+  const __m512 nsa = _mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(sa), sign));
+  *c = _mm512_mask_blend_ps(q3, _mm512_mask_blend_ps(q2, _mm512_mask_blend_ps(q1, ca, nsa), nca), sa);
+  *s = _mm512_mask_blend_ps(q3, _mm512_mask_blend_ps(q2, _mm512_mask_blend_ps(q1, sa, ca), nsa), nca);
+}
+
+__attribute__((target("avx512f"))) void sensorGray16Avx512(const GraySensor& S, const float* acc,
+                                                            const float* vignetting, const std::uint32_t* pixel_index,
+                                                            std::uint8_t* codes) {
+  __m512 s = _mm512_mul_ps(_mm512_loadu_ps(acc), _mm512_mul_ps(_mm512_set1_ps(S.scale), _mm512_loadu_ps(vignetting)));
+  const __m512 zero = _mm512_setzero_ps();
+  __m512 shot_draw = zero, read_draw = zero;
+  if (S.shot || S.read) {
+    const __m512i idx = _mm512_loadu_si512(pixel_index);
+    const __m512i h1 = hash32x16(_mm512_xor_si512(_mm512_slli_epi32(idx, 2), _mm512_set1_epi32(std::int32_t(S.key_a))));
+    const __m512i h2 = hash32x16(_mm512_xor_si512(h1, _mm512_set1_epi32(std::int32_t(S.key_b))));
+    const __m512 u1 = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_add_epi32(_mm512_srli_epi32(h1, 8), _mm512_set1_epi32(1))),
+                                    _mm512_set1_ps(0x1p-24f));
+    const __m512 u2 = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_srli_epi32(h2, 8)), _mm512_set1_ps(0x1p-24f));
+    const __m512 r = _mm512_sqrt_ps(_mm512_mul_ps(_mm512_set1_ps(-1.38629436f), log2Positive16(u1)));
+    __m512 c, sn;
+    cosSinTurn16(u2, &c, &sn);
+    shot_draw = _mm512_mul_ps(r, c);
+    read_draw = _mm512_mul_ps(r, sn);
+  }
+  if (S.shot) {
+    const __m512 positive = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(zero, s, _CMP_LT_OQ), s);  // max(0, s)
+    s = _mm512_add_ps(s, _mm512_mul_ps(_mm512_sqrt_ps(_mm512_mul_ps(positive, _mm512_set1_ps(S.inv_electrons_per_dn))),
+                                       shot_draw));
+  }
+  __m512 d = _mm512_mul_ps(_mm512_set1_ps(S.gain), s);
+  if (S.read) d = _mm512_add_ps(d, _mm512_mul_ps(_mm512_set1_ps(S.read_noise), read_draw));
+  d = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(d, zero, _CMP_LT_OQ), d, zero);  // clamp to [0, 255]
+  d = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(_mm512_set1_ps(255.f), d, _CMP_LT_OQ), d, _mm512_set1_ps(255.f));
+  __m512i code;
+  if (S.linear) {
+    code = _mm512_cvttps_epi32(_mm512_add_ps(d, _mm512_set1_ps(0.5f)));
+  } else {
+    const __m512i bin = _mm512_srli_epi32(_mm512_castps_si512(d), S.bin_shift);
+    const __m512i at = _mm512_max_epi32(_mm512_sub_epi32(bin, _mm512_set1_epi32(std::int32_t(S.first_bin))),
+                                        _mm512_setzero_si512());
+    code = _mm512_i32gather_epi32(at, S.start_code, 4);
+    for (int k = 0; k < S.steps; ++k) {
+      const __m512 th = _mm512_i32gather_ps(code, S.thresholds, 4);
+      code = _mm512_mask_add_epi32(code, _mm512_cmp_ps_mask(d, th, _CMP_GE_OQ), code, _mm512_set1_epi32(1));
+    }
+  }
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(codes), _mm512_cvtepi32_epi8(code));
+}
 #pragma GCC diagnostic pop
 #endif
 }  // namespace
+
+void sensorGray16(const GraySensor& sensor, const float* acc, const float* vignetting,
+                  const std::uint32_t* pixel_index, int n, std::uint8_t* codes) {
+#if defined(PALSIM_HAVE_AVX512_PACKET)
+  if (n == K && grayPacketAvx512Available()) return sensorGray16Avx512(sensor, acc, vignetting, pixel_index, codes);
+#endif
+  sensorGray16Scalar(sensor, acc, vignetting, pixel_index, n, codes);
+}
 
 void setRotatedRays(const float* R, const float* p, const float* o, const float* d, int n, RTCRayHit16* rh,
                     int* valid) {

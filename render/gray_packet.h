@@ -138,6 +138,28 @@ void prepareGrayPacketAvx512(const GrayTables& tables, const GrayLights& lights,
 void finishGrayPacketAvx512(const GrayTables& tables, const GrayPacketState& state, float* out);
 bool grayPacketAvx512Available();
 
+/// The sensor model of gray pixels (renderer.h, SensorOptions), 16 at a time.
+struct GraySensor {
+  float scale = 1;  ///< 255 exposure / samples per pixel
+  float gain = 1, read_noise = 0, inv_electrons_per_dn = 0;
+  bool shot = false, read = false, linear = true;  ///< noise terms on; gamma 1
+  std::uint32_t key_a = 0, key_b = 0;              ///< the frame's noise key (render::FrameNoise)
+  // Gamma encoding (renderer.cpp): code thresholds, the code at the start of each logarithmic bin
+  // of d's float bits >> bin_shift (from first_bin on), and the steps over the thresholds in a bin.
+  const float* thresholds = nullptr;         ///< 256, the last one +inf
+  const std::int32_t* start_code = nullptr;  ///< per bin
+  std::uint32_t first_bin = 0;
+  int bin_shift = 15, steps = 0;
+};
+
+/// 8-bit codes of n <= 16 pixels: the accumulated radiance acc[l] x (scale x vignetting[l]), shot and
+/// read noise from normal pair 0 of pixel_index[l] (render::FrameNoise), gain, clamp, encoding.
+/// The AVX-512 and portable versions give the same bits.
+void sensorGray16(const GraySensor& sensor, const float* acc, const float* vignetting,
+                  const std::uint32_t* pixel_index, int n, std::uint8_t* codes);
+void sensorGray16Scalar(const GraySensor& sensor, const float* acc, const float* vignetting,
+                        const std::uint32_t* pixel_index, int n, std::uint8_t* codes);
+
 /// Ray setup of a packet for n <= 16 consecutive samples seen from one pose: origins R o_i + p and
 /// directions R d_i into rh (tfar = inf, no hit), valid[l] = -1 for l < n and 0 above. Each output
 /// is (R(k,0) a_x + R(k,1) a_y) + R(k,2) a_z (+ p_k), the same bits in the AVX-512 and portable

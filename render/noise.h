@@ -1,10 +1,13 @@
 // Seeded, counter-based noise for the sensor model: the draws of a pixel depend only on
 // (seed, frame time, pixel), never on thread scheduling, and are the same on every toolchain
-// (std::normal_distribution is not).
+// (std::normal_distribution is not): integer hashing plus the renderer's own float functions
+// (fast_math.h), no libm call but sqrt.
 #pragma once
 
 #include <cmath>
 #include <cstdint>
+
+#include "render/fast_math.h"
 
 namespace palsim::render {
 
@@ -16,38 +19,50 @@ inline std::uint64_t mix64(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-class NoiseStream {
- public:
-  NoiseStream(std::uint64_t seed, std::int64_t t_ns, std::uint64_t pixel)
-      : state_(mix64(seed ^ mix64(std::uint64_t(t_ns) ^ mix64(pixel + 0x632be59bd9b4e019ULL)))) {}
+/// A 32-bit integer hash with full avalanche (C. Wellons' "lowbias32" constants).
+inline std::uint32_t hash32(std::uint32_t x) {
+  x ^= x >> 16;
+  x *= 0x7feb352du;
+  x ^= x >> 15;
+  x *= 0x846ca68bu;
+  x ^= x >> 16;
+  return x;
+}
 
-  /// Uniform in (0, 1).
-  double uniform() {
-    state_ += 0x9e3779b97f4a7c15ULL;
-    std::uint64_t z = state_;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    z ^= z >> 31;
-    return (double(z >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+/// The noise of one frame: a key from (seed, frame time), then per pixel independent standard
+/// normal pairs by Box-Muller from two 24-bit uniforms (so |draw| <= sqrt(2 ln 2^24) = 5.77).
+class FrameNoise {
+ public:
+  FrameNoise(std::uint64_t seed, std::int64_t t_ns) {
+    const std::uint64_t k = mix64(seed ^ mix64(std::uint64_t(t_ns)));
+    key_a_ = std::uint32_t(k);
+    key_b_ = std::uint32_t(k >> 32);
   }
 
-  /// Standard normal by Box-Muller (both values used).
-  double gaussian() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    const double r = std::sqrt(-2.0 * std::log(uniform()));
-    const double phi = 2.0 * M_PI * uniform();
-    spare_ = r * std::sin(phi);
-    has_spare_ = true;
-    return r * std::cos(phi);
+  static FrameNoise fromKeys(std::uint32_t key_a, std::uint32_t key_b) {
+    FrameNoise f(0, 0);
+    f.key_a_ = key_a;
+    f.key_b_ = key_b;
+    return f;
+  }
+  std::uint32_t keyA() const { return key_a_; }
+  std::uint32_t keyB() const { return key_b_; }
+
+  /// Pair `k` (0..3) of pixel `pixel` (< 2^30): two independent standard normal draws.
+  void normals(std::uint32_t pixel, std::uint32_t k, float* g0, float* g1) const {
+    const std::uint32_t h1 = hash32(((pixel << 2) | (k & 3u)) ^ key_a_);
+    const std::uint32_t h2 = hash32(h1 ^ key_b_);
+    const float u1 = float((h1 >> 8) + 1u) * 0x1p-24f;  // (0, 1]
+    const float u2 = float(h2 >> 8) * 0x1p-24f;         // [0, 1)
+    const float r = std::sqrt(-1.38629436f * detail::log2Positive(u1));  // sqrt(-2 ln u1)
+    float c, s;
+    detail::cosSinTurn(u2, &c, &s);
+    *g0 = r * c;
+    *g1 = r * s;
   }
 
  private:
-  std::uint64_t state_;
-  double spare_ = 0;
-  bool has_spare_ = false;
+  std::uint32_t key_a_ = 0, key_b_ = 0;
 };
 
 }  // namespace palsim::render

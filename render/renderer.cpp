@@ -502,6 +502,10 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   for (const auto& l : sh.point_lights) gray = gray && isGrey(l.intensity);
   for (const auto& l : sh.directional_lights) gray = gray && isGrey(l.irradiance);
   const bool noise = sensor.electrons_per_dn > 0 || sensor.read_noise_dn > 0;
+  const FrameNoise frame_noise(sensor.seed, t_ns);
+  const bool shot = sensor.electrons_per_dn > 0, read = sensor.read_noise_dn > 0;
+  const float inv_electrons_per_dn = shot ? float(1.0 / sensor.electrons_per_dn) : 0.f;
+  const float gain = float(sensor.gain), read_noise = float(sensor.read_noise_dn);
   // Gray output under gray lights without shadows: whole packets are shaded at once.
   const bool packets = gray && !sh.shadows && im.gray_packets_ok;
   if (packets) {
@@ -547,6 +551,23 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
     steps = std::max(steps, inside);
   }
   const bool linear = sensor.gamma == 1.0;
+  std::array<std::int32_t, kBins> start_code32;  // the same, for the 16-pixel sensor (gathers)
+  std::copy(start_code.begin(), start_code.end(), start_code32.begin());
+  detail::GraySensor gray_sensor;
+  gray_sensor.scale = float(255.0 * sensor.exposure / per_pixel);
+  gray_sensor.gain = gain;
+  gray_sensor.read_noise = read_noise;
+  gray_sensor.inv_electrons_per_dn = inv_electrons_per_dn;
+  gray_sensor.shot = shot;
+  gray_sensor.read = read;
+  gray_sensor.linear = linear;
+  gray_sensor.key_a = frame_noise.keyA();
+  gray_sensor.key_b = frame_noise.keyB();
+  gray_sensor.thresholds = th.data();
+  gray_sensor.start_code = start_code32.data();
+  gray_sensor.first_bin = kFirstBin;
+  gray_sensor.bin_shift = kBinShift;
+  gray_sensor.steps = steps;
   auto encode = [&](float d) -> std::uint8_t {  // d in [0, 255]
     if (linear) return std::uint8_t(d + 0.5f);
     const std::uint32_t bin = std::bit_cast<std::uint32_t>(d) >> kBinShift;
@@ -722,16 +743,25 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
             }
           }
           // Sensor.
+          if (!same_layout)
+            for (size_t i = 0; i < np; ++i) out->valid[rays.pixel_index[p0 + i]] = 1;
+          if (packets) {  // gray: 16 pixels at a time
+            for (size_t i = 0; i < np; i += kPacket) {
+              const int n = int(std::min<size_t>(kPacket, np - i));
+              alignas(16) std::uint8_t codes[kPacket];
+              detail::sensorGray16(gray_sensor, acc_gray.data() + i, rays.vignetting + p0 + i,
+                                   rays.pixel_index + p0 + i, n, codes);
+              for (int l = 0; l < n; ++l) out->image[rays.pixel_index[p0 + i + l]] = codes[l];
+            }
+            continue;
+          }
           const float scale = float(255.0 * sensor.exposure / per_pixel);
           for (size_t i = 0; i < np; ++i) {
             const size_t pix = p0 + i;
             const std::uint32_t idx = rays.pixel_index[pix];
-            out->valid[idx] = 1;
             float ch[3];
             int nch = channels;
-            if (packets) {
-              ch[0] = acc_gray[i] * (scale * rays.vignetting[pix]);
-            } else if (channels == 1) {
+            if (channels == 1) {
               ch[0] = luma(acc[i] * (scale * rays.vignetting[pix]));
             } else {
               const Eigen::Vector3f L = acc[i] * (scale * rays.vignetting[pix]);
@@ -745,14 +775,14 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
                     encode(std::clamp(float(sensor.gain) * ch[c], 0.f, 255.f));
               continue;
             }
-            NoiseStream noise_stream(sensor.seed, t_ns, idx);
-            for (int c = 0; c < nch; ++c) {
-              double s = ch[c];
-              if (sensor.electrons_per_dn > 0)
-                s += std::sqrt(std::max(0.0, s) / sensor.electrons_per_dn) * noise_stream.gaussian();
-              double d = sensor.gain * s;
-              if (sensor.read_noise_dn > 0) d += sensor.read_noise_dn * noise_stream.gaussian();
-              out->image[size_t(idx) * channels + c] = encode(float(std::clamp(d, 0.0, 255.0)));
+            for (int c = 0; c < nch; ++c) {  // channel c uses normal pair c: (shot, read)
+              float shot_draw, read_draw;
+              frame_noise.normals(idx, std::uint32_t(c), &shot_draw, &read_draw);
+              float s = ch[c];
+              if (shot) s += std::sqrt(std::max(0.f, s) * inv_electrons_per_dn) * shot_draw;
+              float d = gain * s;
+              if (read) d += read_noise * read_draw;
+              out->image[size_t(idx) * channels + c] = encode(std::clamp(d, 0.f, 255.f));
             }
           }
         }

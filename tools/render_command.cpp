@@ -144,6 +144,8 @@ void runBench(const RenderCliOptions& o) {
               renderer.stats().triangles, scene.textures.size(), scene_ms);
   std::printf("camera %s %d x %d: %zu rays at 1 spp, %zu at 4 spp\n", calib.camera.modelName().c_str(),
               calib.camera.width(), calib.camera.height(), t1.direction.size(), t4.direction.size());
+  std::printf("sensor: exposure %g, gain %g, read noise %g DN, %g electrons/DN (0: no shot noise), gamma %g, %s\n",
+              o.exposure, o.gain, o.read_noise, o.electrons_per_dn, o.gamma, o.rgb ? "RGB" : "gray");
   std::printf("bvh_build_ms=%.1f shading_tables_ms=%.1f\n", renderer.stats().bvh_build_ms,
               renderer.stats().shading_tables_ms);
   render::RenderOutput out;
@@ -231,9 +233,14 @@ void addRenderCommands(CLI::App& app) {
   auto* bench = app.add_subcommand("bench", "Benchmarks");
   bench->require_subcommand(1);
   auto* br = bench->add_subcommand("render", "Render speed at 1 and 4 spp vs bare tracing of the same rays");
-  addRenderOptions(br, o.get());
-  br->add_option("--frames", o->frames, "Frames per measurement (medians are reported)")->capture_default_str();
-  br->callback([o] { runBench(*o); });
+  // The full sensor model of the default sequence (config/sequences/palvio_default.yaml): read and
+  // shot noise on, gamma 2.2.
+  auto ob = std::make_shared<RenderCliOptions>();
+  ob->read_noise = 1.0;
+  ob->electrons_per_dn = 20;
+  addRenderOptions(br, ob.get());
+  br->add_option("--frames", ob->frames, "Frames per measurement (medians are reported)")->capture_default_str();
+  br->callback([ob] { runBench(*ob); });
 
   auto* scene = app.add_subcommand("scene", "Scenes: inspect, export the built-in room");
   scene->require_subcommand(1);

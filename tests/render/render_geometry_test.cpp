@@ -485,6 +485,69 @@ TEST(RenderShading, GrayPacketsMatchRgbForColouredEmissiveAndNearestMaterials) {
 namespace palsim {
 namespace {
 
+// The sensor noise has the model's statistics: a flat field of s DN gives, per pixel,
+// d = gain (s + sqrt(s / e) n1) + read n2 with independent standard normals, i.e. mean gain s and
+// variance gain^2 s / e + read^2 (+ 1/12 of rounding), with Gaussian tails, independent between
+// neighbouring pixels and between frames. Tolerances: 4 standard errors of each estimate over N pixels.
+TEST(RenderSensor, NoiseHasTheModelStatistics) {
+  scenes::Scene scene;
+  scenes::Material glow;
+  glow.base_color_factor = Eigen::Vector4f(0, 0, 0, 1);
+  glow.emissive_factor = Eigen::Vector3f::Ones();
+  scene.materials.push_back(glow);
+  scenes::Mesh sphere = sphereMesh(3.0, Eigen::Vector3d::Zero(), 40, 20);
+  sphere.material = 0;
+  scene.meshes.push_back(sphere);
+  render::Renderer renderer(scene);
+  const camera::RayTable table = camera::buildRayTable(smallPal(), {});
+  render::RenderOptions opt;
+  opt.shading.ambient.setZero();
+  opt.shading.point_lights.clear();
+  opt.sensor.gamma = 1.0;
+  const double s = 40, gain = 2, e = 10, read = 1.5;
+  opt.sensor.exposure = s / 255.0;
+  opt.sensor.gain = gain;
+  opt.sensor.electrons_per_dn = e;
+  opt.sensor.read_noise_dn = read;
+  opt.sensor.seed = 5;
+  render::RenderOutput a, b;
+  auto T = [](std::int64_t) { return Eigen::Isometry3d::Identity(); };
+  renderer.render(sequence::viewOf(table), T, 1000, opt, &a);
+  renderer.render(sequence::viewOf(table), T, 2000, opt, &b);
+  const size_t n = table.pixelCount();
+  const double mean_expected = gain * s, var_expected = gain * gain * s / e + read * read + 1.0 / 12;
+  // Tail: the rounded draw is at least kTail = 13 DN (~3 sigma) from the mean iff the continuous one
+  // is at least 12.5 DN away (the mean is an integer): P = erfc(12.5 / (sigma_c sqrt 2)).
+  constexpr double kTail = 13;
+  const double sigma_c = std::sqrt(gain * gain * s / e + read * read);
+  const double p_tail = std::erfc((kTail - 0.5) / (sigma_c * std::sqrt(2.0)));
+  double m = 0, v = 0, tail = 0, c_next = 0, c_frame = 0;
+  std::vector<double> x(n), y(n);
+  for (size_t k = 0; k < n; ++k) {
+    x[k] = a.image[table.pixel_index[k]] - mean_expected;
+    y[k] = b.image[table.pixel_index[k]] - mean_expected;
+    m += x[k];
+  }
+  m /= double(n);
+  for (size_t k = 0; k < n; ++k) {
+    v += (x[k] - m) * (x[k] - m);
+    tail += std::abs(x[k]) >= kTail;
+    if (k + 1 < n) c_next += (x[k] - m) * (x[k + 1] - m);
+    c_frame += (x[k] - m) * (y[k] - m);
+  }
+  v /= double(n - 1);
+  const double rho_next = c_next / (double(n - 1) * v), rho_frame = c_frame / (double(n) * v);
+  const double N = double(n), sd = std::sqrt(var_expected);
+  std::printf("noise: %zu px, mean %+.4f DN (expected 0), variance %.3f (expected %.3f), >= 13 DN off %.5f "
+              "(expected %.5f), correlation with the next pixel %+.4f, with the next frame %+.4f\n",
+              n, m, v, var_expected, tail / N, p_tail, rho_next, rho_frame);
+  EXPECT_NEAR(m, 0, 4 * sd / std::sqrt(N));
+  EXPECT_NEAR(v, var_expected, 4 * var_expected * std::sqrt(2 / N));
+  EXPECT_NEAR(tail / N, p_tail, 4 * std::sqrt(p_tail / N));
+  EXPECT_LT(std::abs(rho_next), 4 / std::sqrt(N));
+  EXPECT_LT(std::abs(rho_frame), 4 / std::sqrt(N));
+}
+
 // Gamma encoding is exact: a uniformly emissive sphere at exposure e gives d = 255 e at every pixel,
 // encoded as round(255 (d / 255)^(1 / gamma)) (the renderer finds the code by thresholds, not pow).
 TEST(RenderShading, GammaEncodingMatchesTheFormula) {
