@@ -278,14 +278,15 @@ void prepareGrayPacketScalar(const GrayTables& tb, const GrayLights& lt, const R
   // detail, each from its binding (UVs, texel density, slot facts) gathered into lane arrays.
   alignas(64) float uv[6][K], tpm[K];
   alignas(64) std::int32_t slot[K], info[K], size[K];
-  for (int l = 0; l < K; ++l) {
-    const GrayTri& T = tris[tri[l]];
-    for (int k = 0; k < 6; ++k) uv[k][l] = T.uv[k];
-    tpm[l] = T.texels_per_m;
-    slot[l] = T.texture;
-    info[l] = T.info;
-    size[l] = T.size;
-  }
+  // A record's texture binding (GrayTri or GrayEmissive) into lane l of the arrays.
+  auto bind = [&](const auto& rec, int l) {
+    for (int k = 0; k < 6; ++k) uv[k][l] = rec.uv[k];
+    tpm[l] = rec.texels_per_m;
+    slot[l] = rec.texture;
+    info[l] = rec.info;
+    size[l] = rec.size;
+  };
+  for (int l = 0; l < K; ++l) bind(tris[tri[l]], l);
   lookupScalar(level_offset, rh, footprint_rad, inv_cos, uv, tpm, slot, info, size, &st->base);
   std::uint32_t general = 0, shade = 0, emissive = 0;
   for (int l = 0; l < K; ++l) {
@@ -301,14 +302,7 @@ void prepareGrayPacketScalar(const GrayTables& tb, const GrayLights& lt, const R
   st->general_lanes = general;
   st->shade_lanes = shade;
   st->emissive_lanes = emissive;
-  for (int l = 0; l < K; ++l) {
-    const GrayEmissive& E = tb.emissive[size_t(tris[tri[l]].emissive)];
-    for (int k = 0; k < 6; ++k) uv[k][l] = E.uv[k];
-    tpm[l] = E.texels_per_m;
-    slot[l] = E.texture;
-    info[l] = E.info;
-    size[l] = E.size;
-  }
+  for (int l = 0; l < K; ++l) bind(tb.emissive[size_t(tris[tri[l]].emissive)], l);
   lookupScalar(level_offset, rh, footprint_rad, inv_cos, uv, tpm, slot, info, size, &st->emission);
   prefetchTexels(Y, st->base, shade);
   prefetchTexels(Y, st->emission, emissive);

@@ -485,11 +485,9 @@ TEST(RenderShading, GrayPacketsMatchRgbForColouredEmissiveAndNearestMaterials) {
 namespace palsim {
 namespace {
 
-// The sensor noise has the model's statistics: a flat field of s DN gives, per pixel,
-// d = gain (s + sqrt(s / e) n1) + read n2 with independent standard normals, i.e. mean gain s and
-// variance gain^2 s / e + read^2 (+ 1/12 of rounding), with Gaussian tails, independent between
-// neighbouring pixels and between frames. Tolerances: 4 standard errors of each estimate over N pixels.
-TEST(RenderSensor, NoiseHasTheModelStatistics) {
+// A sphere of radius 3 m around the camera that emits 1 everywhere and reflects nothing, and options
+// without lights: every pixel's radiance is exactly 1 (a flat field).
+scenes::Scene glowingSphere() {
   scenes::Scene scene;
   scenes::Material glow;
   glow.base_color_factor = Eigen::Vector4f(0, 0, 0, 1);
@@ -498,11 +496,24 @@ TEST(RenderSensor, NoiseHasTheModelStatistics) {
   scenes::Mesh sphere = sphereMesh(3.0, Eigen::Vector3d::Zero(), 40, 20);
   sphere.material = 0;
   scene.meshes.push_back(sphere);
-  render::Renderer renderer(scene);
-  const camera::RayTable table = camera::buildRayTable(smallPal(), {});
+  return scene;
+}
+render::RenderOptions unlit() {
   render::RenderOptions opt;
   opt.shading.ambient.setZero();
   opt.shading.point_lights.clear();
+  return opt;
+}
+
+// The sensor noise has the model's statistics: a flat field of s DN gives, per pixel,
+// d = gain (s + sqrt(s / e) n1) + read n2 with independent standard normals, i.e. mean gain s and
+// variance gain^2 s / e + read^2 (+ 1/12 of rounding), with Gaussian tails, independent between
+// neighbouring pixels and between frames. Tolerances: 4 standard errors of each estimate over N pixels.
+TEST(RenderSensor, NoiseHasTheModelStatistics) {
+  const scenes::Scene scene = glowingSphere();
+  render::Renderer renderer(scene);
+  const camera::RayTable table = camera::buildRayTable(smallPal(), {});
+  render::RenderOptions opt = unlit();
   opt.sensor.gamma = 1.0;
   const double s = 40, gain = 2, e = 10, read = 1.5;
   opt.sensor.exposure = s / 255.0;
@@ -551,19 +562,10 @@ TEST(RenderSensor, NoiseHasTheModelStatistics) {
 // Gamma encoding is exact: a uniformly emissive sphere at exposure e gives d = 255 e at every pixel,
 // encoded as round(255 (d / 255)^(1 / gamma)) (the renderer finds the code by thresholds, not pow).
 TEST(RenderShading, GammaEncodingMatchesTheFormula) {
-  scenes::Scene scene;
-  scenes::Material glow;
-  glow.base_color_factor = Eigen::Vector4f(0, 0, 0, 1);
-  glow.emissive_factor = Eigen::Vector3f::Ones();
-  scene.materials.push_back(glow);
-  scenes::Mesh sphere = sphereMesh(3.0, Eigen::Vector3d::Zero(), 40, 20);
-  sphere.material = 0;
-  scene.meshes.push_back(sphere);
+  const scenes::Scene scene = glowingSphere();
   render::Renderer renderer(scene);
   const camera::RayTable table = camera::buildRayTable(smallPal(), {});
-  render::RenderOptions opt;
-  opt.shading.ambient.setZero();
-  opt.shading.point_lights.clear();
+  render::RenderOptions opt = unlit();
   render::RenderOutput out;
   // Linear steps over the whole range and log steps into the dark codes (where a gamma curve packs
   // many codes per DN), for a usual gamma and one below 1.
