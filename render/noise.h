@@ -7,17 +7,10 @@
 #include <cmath>
 #include <cstdint>
 
+#include "common/splitmix64.h"
 #include "render/fast_math.h"
 
 namespace palsim::render {
-
-/// splitmix64 finalizer.
-inline std::uint64_t mix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
 
 /// A 32-bit integer hash with full avalanche (C. Wellons' "lowbias32" constants).
 inline std::uint32_t hash32(std::uint32_t x) {
@@ -34,7 +27,7 @@ inline std::uint32_t hash32(std::uint32_t x) {
 class FrameNoise {
  public:
   FrameNoise(std::uint64_t seed, std::int64_t t_ns) {
-    const std::uint64_t k = mix64(seed ^ mix64(std::uint64_t(t_ns)));
+    const std::uint64_t k = splitmix64(seed ^ splitmix64(std::uint64_t(t_ns)));
     key_a_ = std::uint32_t(k);
     key_b_ = std::uint32_t(k >> 32);
   }

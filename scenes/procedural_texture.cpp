@@ -26,7 +26,7 @@ std::uint64_t streamSeed(std::uint64_t seed, std::string_view tag) {
     h ^= static_cast<unsigned char>(ch);
     h *= 0x100000001B3ull;
   }
-  Rng rng(seed ^ (h * 0x9E3779B97F4A7C15ull));
+  Rng rng(seed ^ (h * kSplitMix64Gamma));
   rng.next();
   return rng.next();
 }

@@ -7,23 +7,20 @@
 #include <string_view>
 #include <vector>
 
+#include "common/splitmix64.h"
+
 namespace palsim::scenes::procedural {
 
 /// splitmix64 (Steele, Lea, Flood 2014): tiny, fast, passes BigCrush. std::*_distribution is not used
 /// anywhere because its output differs between standard libraries.
 class Rng {
  public:
-  explicit Rng(std::uint64_t seed) : state_(seed) {}
+  explicit Rng(std::uint64_t seed) : gen_(seed) {}
 
-  std::uint64_t next() {
-    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
+  std::uint64_t next() { return gen_.next(); }
   /// Uniform in [0, 1), 53 bits.
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  double uniform() { return gen_.uniform01(); }
+  double uniform(double lo, double hi) { return gen_.uniform(lo, hi); }
   /// Uniform in [lo, hi) in log space (lo, hi > 0).
   double logUniform(double lo, double hi);
   /// Uniform integer in [0, n), n >= 1 (and < 2^32).
@@ -33,7 +30,7 @@ class Rng {
   Rng split() { return Rng(next()); }
 
  private:
-  std::uint64_t state_;
+  SplitMix64 gen_;  // common/splitmix64.h
 };
 
 /// Seed of a named stream: the same (seed, tag) always gives the same value; different tags give

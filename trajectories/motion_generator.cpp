@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "common/splitmix64.h"
+
 namespace palsim::trajectories {
 
 namespace {
@@ -20,29 +22,6 @@ constexpr double kRampS = 1.0;           // motion ramps in over this long after
 constexpr double kRepairMargin = 0.995;  // aim below the limits by 0.5 % (see the header)
 constexpr double kYawPeakLow = 0.97;     // the yaw-rate peak must reach this fraction of the request
 
-// splitmix64 (Steele, Lea & Flood 2014): a tiny, well-mixed generator whose output is the same on
-// every platform; uniforms from the top 53 bits, Gaussians by Box-Muller.
-class SplitMix64 {
- public:
-  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
-  std::uint64_t next() {
-    state_ += 0x9E3779B97F4A7C15ull;
-    std::uint64_t z = state_;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform01() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform01(); }
-  double gaussian() {
-    const double u1 = 1.0 - uniform01();  // (0, 1]: log is finite
-    const double u2 = uniform01();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
-  }
-
- private:
-  std::uint64_t state_;
-};
 
 // Independent streams per random process, so that e.g. the yaw does not change with the number of
 // draws the position pursuit made.

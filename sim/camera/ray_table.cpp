@@ -9,17 +9,12 @@
 #include <thread>
 #include <tuple>
 
+#include "common/splitmix64.h"
+
 namespace palsim::camera {
 
 namespace {
 
-// splitmix64: a tiny, well-mixed hash; the same on every toolchain.
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
 double unit(std::uint64_t h) { return double(h >> 11) * (1.0 / 9007199254740992.0); }  // [0, 1)
 
 }  // namespace
@@ -38,17 +33,17 @@ std::vector<Eigen::Vector2d> subpixelOffsets(int spp, std::uint64_t seed, int u,
     out.emplace_back(0, 0);
     return out;
   }
-  const std::uint64_t key = mix(seed ^ mix((std::uint64_t(std::uint32_t(v)) << 32) | std::uint32_t(u)));
+  const std::uint64_t key = splitmix64(seed ^ splitmix64((std::uint64_t(std::uint32_t(v)) << 32) | std::uint32_t(u)));
   const int n = int(std::lround(std::sqrt(double(spp))));
   if (n * n == spp) {  // jittered n x n grid: one sample per stratum
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
-        const std::uint64_t h = mix(key + std::uint64_t(j * n + i) * 2 + 1);
-        out.emplace_back((i + unit(h)) / n - 0.5, (j + unit(mix(h))) / n - 0.5);
+        const std::uint64_t h = splitmix64(key + std::uint64_t(j * n + i) * 2 + 1);
+        out.emplace_back((i + unit(h)) / n - 0.5, (j + unit(splitmix64(h))) / n - 0.5);
       }
   } else {  // R2 low-discrepancy sequence with a per-pixel rotation (Roberts 2018)
     const double g = 1.32471795724474602596, a1 = 1.0 / g, a2 = 1.0 / (g * g);
-    const double r1 = unit(key), r2 = unit(mix(key));
+    const double r1 = unit(key), r2 = unit(splitmix64(key));
     for (int k = 0; k < spp; ++k) {
       out.emplace_back(std::fmod(r1 + a1 * k, 1.0) - 0.5, std::fmod(r2 + a2 * k, 1.0) - 0.5);
     }

@@ -13,15 +13,11 @@
 #include <cstdint>
 #include <numbers>
 
+#include "common/splitmix64.h"
+
 namespace palsim::imu {
 
-/// splitmix64 finalizer: a bijection of 64-bit words with good avalanche.
-constexpr std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
+using palsim::splitmix64;  // common/splitmix64.h
 
 /// 64-bit key of the draw (seed, counter, channel). Each input passes through its own mixing round,
 /// so neighbouring counters or channels give unrelated keys.

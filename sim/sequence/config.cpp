@@ -7,6 +7,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/splitmix64.h"
+
 #include "sim/sequence/dataset_writer.h"
 #include "sim/sequence/strict_yaml.h"
 #include "trajectories/trajectory_io.h"
@@ -20,10 +22,7 @@ namespace {
 // Sub-seeds derived from the master seed (splitmix64 of seed + stream index), so that changing the
 // master seed changes every random stream and nothing else needs to be set.
 std::uint64_t deriveSeed(std::uint64_t master, std::uint64_t stream) {
-  std::uint64_t x = master + 0x9e3779b97f4a7c15ULL * (stream + 1);
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
+  return splitmix64(master + kSplitMix64Gamma * stream);
 }
 constexpr std::uint64_t kStreamTrajectory = 1, kStreamImu = 2, kStreamCamera = 3;
 
