@@ -695,26 +695,45 @@ void finishGrayPacketAvx512(const GrayTables& tb, const GrayPacketState& state, 
 }
 #endif
 
-void sensorGray16Scalar(const GraySensor& S, const float* acc, const float* vignetting,
-                        const std::uint32_t* pixel_index, int n, std::uint8_t* codes) {
-  const FrameNoise noise = FrameNoise::fromKeys(S.key_a, S.key_b);
-  for (int l = 0; l < n; ++l) {
-    float s = acc[l] * (S.scale * vignetting[l]);
-    float shot_draw = 0, read_draw = 0;
-    if (S.shot || S.read) noise.normals(pixel_index[l], 0, &shot_draw, &read_draw);
+void buildGammaTables(double gamma, GammaTables* t) {
+  t->gamma = gamma;
+  for (int k = 1; k <= 255; ++k) t->thresholds[size_t(k - 1)] = float(255.0 * std::pow((k - 0.5) / 255.0, gamma));
+  t->thresholds[255] = std::numeric_limits<float>::infinity();
+  t->steps = 0;
+  for (std::uint32_t b = 0, code = 0; b < kGammaBins; ++b) {
+    const float edge = b == 0 ? 0.f : std::bit_cast<float>((b + kGammaFirstBin) << kGammaBinShift);
+    const float next = std::bit_cast<float>((b + 1 + kGammaFirstBin) << kGammaBinShift);
+    while (code < 255 && edge >= t->thresholds[code]) ++code;
+    t->start_code[b] = std::int32_t(code);
+    int inside = 0;
+    while (code + inside < 255 && t->thresholds[code + inside] < next) ++inside;
+    t->steps = std::max(t->steps, inside);
+  }
+}
+
+std::uint8_t sensorCode(const SensorModel& S, float s, std::uint32_t pixel, std::uint32_t pair) {
+  if (S.shot || S.read) {
+    float shot_draw, read_draw;
+    FrameNoise::fromKeys(S.key_a, S.key_b).normals(pixel, pair, &shot_draw, &read_draw);
     if (S.shot) s += std::sqrt(std::max(0.f, s) * S.inv_electrons_per_dn) * shot_draw;
     float d = S.gain * s;
     if (S.read) d += S.read_noise * read_draw;
-    d = std::clamp(d, 0.f, 255.f);
-    if (S.linear) {
-      codes[l] = std::uint8_t(d + 0.5f);
-      continue;
-    }
-    const std::uint32_t bin = std::bit_cast<std::uint32_t>(d) >> S.bin_shift;
-    int code = S.start_code[bin > S.first_bin ? bin - S.first_bin : 0];
-    for (int k = 0; k < S.steps; ++k) code += d >= S.thresholds[code] ? 1 : 0;
-    codes[l] = std::uint8_t(code);
+    s = d;
+  } else {
+    s = S.gain * s;
   }
+  const float d = std::clamp(s, 0.f, 255.f);
+  if (!S.gamma) return std::uint8_t(d + 0.5f);
+  const GammaTables& G = *S.gamma;
+  const std::uint32_t bin = std::bit_cast<std::uint32_t>(d) >> kGammaBinShift;
+  std::int32_t code = G.start_code[bin > kGammaFirstBin ? bin - kGammaFirstBin : 0];
+  for (int k = 0; k < G.steps; ++k) code += d >= G.thresholds[size_t(code)] ? 1 : 0;
+  return std::uint8_t(code);
+}
+
+void sensorGray16Scalar(const SensorModel& S, const float* acc, const float* vignetting,
+                        const std::uint32_t* pixel_index, int n, std::uint8_t* codes) {
+  for (int l = 0; l < n; ++l) codes[l] = sensorCode(S, acc[l] * (S.scale * vignetting[l]), pixel_index[l], 0);
 }
 
 namespace {
@@ -838,7 +857,7 @@ __attribute__((target("avx512f"), always_inline)) inline void cosSinTurn16(__m51
   *s = _mm512_mask_blend_ps(q3, _mm512_mask_blend_ps(q2, _mm512_mask_blend_ps(q1, sa, ca), nsa), nca);
 }
 
-__attribute__((target("avx512f"))) void sensorGray16Avx512(const GraySensor& S, const float* acc,
+__attribute__((target("avx512f"))) void sensorGray16Avx512(const SensorModel& S, const float* acc,
                                                             const float* vignetting, const std::uint32_t* pixel_index,
                                                             std::uint8_t* codes) {
   __m512 s = _mm512_mul_ps(_mm512_loadu_ps(acc), _mm512_mul_ps(_mm512_set1_ps(S.scale), _mm512_loadu_ps(vignetting)));
@@ -867,15 +886,16 @@ __attribute__((target("avx512f"))) void sensorGray16Avx512(const GraySensor& S, 
   d = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(d, zero, _CMP_LT_OQ), d, zero);  // clamp to [0, 255]
   d = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(_mm512_set1_ps(255.f), d, _CMP_LT_OQ), d, _mm512_set1_ps(255.f));
   __m512i code;
-  if (S.linear) {
+  if (!S.gamma) {
     code = _mm512_cvttps_epi32(_mm512_add_ps(d, _mm512_set1_ps(0.5f)));
   } else {
-    const __m512i bin = _mm512_srli_epi32(_mm512_castps_si512(d), S.bin_shift);
-    const __m512i at = _mm512_max_epi32(_mm512_sub_epi32(bin, _mm512_set1_epi32(std::int32_t(S.first_bin))),
+    const GammaTables& G = *S.gamma;
+    const __m512i bin = _mm512_srli_epi32(_mm512_castps_si512(d), kGammaBinShift);
+    const __m512i at = _mm512_max_epi32(_mm512_sub_epi32(bin, _mm512_set1_epi32(std::int32_t(kGammaFirstBin))),
                                         _mm512_setzero_si512());
-    code = _mm512_i32gather_epi32(at, S.start_code, 4);
-    for (int k = 0; k < S.steps; ++k) {
-      const __m512 th = _mm512_i32gather_ps(code, S.thresholds, 4);
+    code = _mm512_i32gather_epi32(at, G.start_code.data(), 4);
+    for (int k = 0; k < G.steps; ++k) {
+      const __m512 th = _mm512_i32gather_ps(code, G.thresholds.data(), 4);
       code = _mm512_mask_add_epi32(code, _mm512_cmp_ps_mask(d, th, _CMP_GE_OQ), code, _mm512_set1_epi32(1));
     }
   }
@@ -885,7 +905,7 @@ __attribute__((target("avx512f"))) void sensorGray16Avx512(const GraySensor& S, 
 #endif
 }  // namespace
 
-void sensorGray16(const GraySensor& sensor, const float* acc, const float* vignetting,
+void sensorGray16(const SensorModel& sensor, const float* acc, const float* vignetting,
                   const std::uint32_t* pixel_index, int n, std::uint8_t* codes) {
 #if defined(PALSIM_HAVE_AVX512_PACKET)
   if (n == K && grayPacketAvx512Available()) return sensorGray16Avx512(sensor, acc, vignetting, pixel_index, codes);

@@ -14,6 +14,8 @@
 #include <embree3/rtcore.h>
 
 #include <Eigen/Core>
+#include <array>
+#include <bit>
 
 #include <cstdint>
 #include <vector>
@@ -138,26 +140,41 @@ void prepareGrayPacketAvx512(const GrayTables& tables, const GrayLights& lights,
 void finishGrayPacketAvx512(const GrayTables& tables, const GrayPacketState& state, float* out);
 bool grayPacketAvx512Available();
 
-/// The sensor model of gray pixels (renderer.h, SensorOptions), 16 at a time.
-struct GraySensor {
+/// 8-bit encoding with gamma: code = round(255 (d / 255)^(1 / gamma)) for d in [0, 255], found
+/// exactly as the number of code thresholds 255 ((k - 0.5) / 255)^gamma at or below d. A table gives
+/// the code at the start of d's bin, then the thresholds inside the bin are stepped over, a fixed
+/// number of steps without branches. The bins are logarithmic (d's float bits >> kGammaBinShift,
+/// 1/256 of an octave each; below 2^-14 all in bin 0), so that a bin holds at most about
+/// 255/256/gamma codes: for gamma >= 1, one step.
+constexpr int kGammaBinShift = 15;
+constexpr std::uint32_t kGammaFirstBin = std::bit_cast<std::uint32_t>(0x1p-14f) >> kGammaBinShift;
+constexpr std::uint32_t kGammaBins = (std::bit_cast<std::uint32_t>(256.f) >> kGammaBinShift) - kGammaFirstBin + 1;
+struct GammaTables {
+  double gamma = 0;                                  ///< what the tables were built for (0: none yet)
+  std::array<float, 256> thresholds{};               ///< the last one +inf
+  std::array<std::int32_t, kGammaBins> start_code{};  ///< code at the start of each bin
+  int steps = 0;                                     ///< thresholds a bin can hold
+};
+void buildGammaTables(double gamma, GammaTables* tables);
+
+/// The sensor model after shading (renderer.h, SensorOptions) of one frame.
+struct SensorModel {
   float scale = 1;  ///< 255 exposure / samples per pixel
   float gain = 1, read_noise = 0, inv_electrons_per_dn = 0;
-  bool shot = false, read = false, linear = true;  ///< noise terms on; gamma 1
-  std::uint32_t key_a = 0, key_b = 0;              ///< the frame's noise key (render::FrameNoise)
-  // Gamma encoding (renderer.cpp): code thresholds, the code at the start of each logarithmic bin
-  // of d's float bits >> bin_shift (from first_bin on), and the steps over the thresholds in a bin.
-  const float* thresholds = nullptr;         ///< 256, the last one +inf
-  const std::int32_t* start_code = nullptr;  ///< per bin
-  std::uint32_t first_bin = 0;
-  int bin_shift = 15, steps = 0;
+  bool shot = false, read = false;       ///< noise terms on
+  std::uint32_t key_a = 0, key_b = 0;    ///< the frame's noise key (render::FrameNoise)
+  const GammaTables* gamma = nullptr;    ///< nullptr: gamma 1, code = round(d)
 };
 
-/// 8-bit codes of n <= 16 pixels: the accumulated radiance acc[l] x (scale x vignetting[l]), shot and
-/// read noise from normal pair 0 of pixel_index[l] (render::FrameNoise), gain, clamp, encoding.
-/// The AVX-512 and portable versions give the same bits.
-void sensorGray16(const GraySensor& sensor, const float* acc, const float* vignetting,
+/// 8-bit code of one channel value s (DN at unit gain) of pixel `pixel`: shot and read noise from
+/// its normal pair `pair` (render::FrameNoise), gain, clamp to [0, 255], encoding.
+std::uint8_t sensorCode(const SensorModel& sensor, float s, std::uint32_t pixel, std::uint32_t pair);
+
+/// sensorCode of n <= 16 gray pixels, s = acc[l] x (scale x vignetting[l]), pair 0. The AVX-512 and
+/// portable versions give the same bits.
+void sensorGray16(const SensorModel& sensor, const float* acc, const float* vignetting,
                   const std::uint32_t* pixel_index, int n, std::uint8_t* codes);
-void sensorGray16Scalar(const GraySensor& sensor, const float* acc, const float* vignetting,
+void sensorGray16Scalar(const SensorModel& sensor, const float* acc, const float* vignetting,
                         const std::uint32_t* pixel_index, int n, std::uint8_t* codes);
 
 /// Ray setup of a packet for n <= 16 consecutive samples seen from one pose: origins R o_i + p and

@@ -138,6 +138,7 @@ struct Renderer::Impl {
   detail::GrayTables gray_tables;
   bool gray_packets_ok = false;  // false if the tables would overflow the kernel's 32-bit indices
   detail::GrayLights gray_lights;
+  detail::GammaTables gamma_tables;  // of the last gamma rendered with
 
   explicit Impl(const scenes::Scene& s) : scene(s) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -501,11 +502,6 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   bool gray = !sensor.rgb && isGrey(sh.ambient);
   for (const auto& l : sh.point_lights) gray = gray && isGrey(l.intensity);
   for (const auto& l : sh.directional_lights) gray = gray && isGrey(l.irradiance);
-  const bool noise = sensor.electrons_per_dn > 0 || sensor.read_noise_dn > 0;
-  const FrameNoise frame_noise(sensor.seed, t_ns);
-  const bool shot = sensor.electrons_per_dn > 0, read = sensor.read_noise_dn > 0;
-  const float inv_electrons_per_dn = shot ? float(1.0 / sensor.electrons_per_dn) : 0.f;
-  const float gain = float(sensor.gain), read_noise = float(sensor.read_noise_dn);
   // Gray output under gray lights without shadows: whole packets are shaded at once.
   const bool packets = gray && !sh.shadows && im.gray_packets_ok;
   if (packets) {
@@ -528,53 +524,19 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
     }
   }
   auto luma = [](const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); };
-  // 8-bit encoding with gamma: code = round(255 (d / 255)^(1 / gamma)), found exactly as the number
-  // of code thresholds th[k] = 255 ((k - 0.5) / 255)^gamma at or below d. A table gives the code at
-  // the start of d's bin, then the thresholds inside the bin are stepped over, a fixed number of
-  // steps without branches. The bins are logarithmic (the top bits of d's float pattern, 1/256 of
-  // an octave each), so that a bin holds at most about 255/256/gamma codes: for gamma >= 1, one step.
-  std::array<float, 256> th;
-  for (int k = 1; k <= 255; ++k) th[k - 1] = float(255.0 * std::pow((k - 0.5) / 255.0, sensor.gamma));
-  th[255] = std::numeric_limits<float>::infinity();
-  constexpr int kBinShift = 15;
-  constexpr std::uint32_t kFirstBin = std::bit_cast<std::uint32_t>(0x1p-14f) >> kBinShift;  // below: bin 0
-  constexpr std::uint32_t kBins = (std::bit_cast<std::uint32_t>(256.f) >> kBinShift) - kFirstBin + 1;
-  std::array<std::uint8_t, kBins> start_code;
-  int steps = 0;
-  for (std::uint32_t b = 0, code = 0; b < kBins; ++b) {
-    const float edge = b == 0 ? 0.f : std::bit_cast<float>((b + kFirstBin) << kBinShift);
-    const float next = std::bit_cast<float>((b + 1 + kFirstBin) << kBinShift);
-    while (code < 255 && edge >= th[code]) ++code;
-    start_code[b] = std::uint8_t(code);
-    int inside = 0;
-    while (code + inside < 255 && th[code + inside] < next) ++inside;
-    steps = std::max(steps, inside);
-  }
-  const bool linear = sensor.gamma == 1.0;
-  std::array<std::int32_t, kBins> start_code32;  // the same, for the 16-pixel sensor (gathers)
-  std::copy(start_code.begin(), start_code.end(), start_code32.begin());
-  detail::GraySensor gray_sensor;
-  gray_sensor.scale = float(255.0 * sensor.exposure / per_pixel);
-  gray_sensor.gain = gain;
-  gray_sensor.read_noise = read_noise;
-  gray_sensor.inv_electrons_per_dn = inv_electrons_per_dn;
-  gray_sensor.shot = shot;
-  gray_sensor.read = read;
-  gray_sensor.linear = linear;
-  gray_sensor.key_a = frame_noise.keyA();
-  gray_sensor.key_b = frame_noise.keyB();
-  gray_sensor.thresholds = th.data();
-  gray_sensor.start_code = start_code32.data();
-  gray_sensor.first_bin = kFirstBin;
-  gray_sensor.bin_shift = kBinShift;
-  gray_sensor.steps = steps;
-  auto encode = [&](float d) -> std::uint8_t {  // d in [0, 255]
-    if (linear) return std::uint8_t(d + 0.5f);
-    const std::uint32_t bin = std::bit_cast<std::uint32_t>(d) >> kBinShift;
-    int code = start_code[bin > kFirstBin ? bin - kFirstBin : 0];
-    for (int k = 0; k < steps; ++k) code += d >= th[code] ? 1 : 0;
-    return std::uint8_t(code);
-  };
+  // The sensor model of this frame (gray_packet.h); the gamma tables are kept while gamma stays.
+  if (sensor.gamma != 1.0 && im.gamma_tables.gamma != sensor.gamma) detail::buildGammaTables(sensor.gamma, &im.gamma_tables);
+  detail::SensorModel sensor_model;
+  sensor_model.scale = float(255.0 * sensor.exposure / per_pixel);
+  sensor_model.gain = float(sensor.gain);
+  sensor_model.shot = sensor.electrons_per_dn > 0;
+  sensor_model.read = sensor.read_noise_dn > 0;
+  sensor_model.inv_electrons_per_dn = sensor_model.shot ? float(1.0 / sensor.electrons_per_dn) : 0.f;
+  sensor_model.read_noise = float(sensor.read_noise_dn);
+  const FrameNoise frame_noise(sensor.seed, t_ns);
+  sensor_model.key_a = frame_noise.keyA();
+  sensor_model.key_b = frame_noise.keyB();
+  sensor_model.gamma = sensor.gamma != 1.0 ? &im.gamma_tables : nullptr;
 
   // Work in fixed chunks of kChunkPixels pixels (one 8x8 tile): the packets are then the same in
   // every run, whatever ranges the partitioner hands out. That matters: a ray through an edge shared
@@ -749,40 +711,22 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
             for (size_t i = 0; i < np; i += kPacket) {
               const int n = int(std::min<size_t>(kPacket, np - i));
               alignas(16) std::uint8_t codes[kPacket];
-              detail::sensorGray16(gray_sensor, acc_gray.data() + i, rays.vignetting + p0 + i,
+              detail::sensorGray16(sensor_model, acc_gray.data() + i, rays.vignetting + p0 + i,
                                    rays.pixel_index + p0 + i, n, codes);
               for (int l = 0; l < n; ++l) out->image[rays.pixel_index[p0 + i + l]] = codes[l];
             }
             continue;
           }
-          const float scale = float(255.0 * sensor.exposure / per_pixel);
+          const float scale = sensor_model.scale;
           for (size_t i = 0; i < np; ++i) {
             const size_t pix = p0 + i;
             const std::uint32_t idx = rays.pixel_index[pix];
-            float ch[3];
-            int nch = channels;
+            std::uint8_t* code = &out->image[size_t(idx) * channels];
             if (channels == 1) {
-              ch[0] = luma(acc[i] * (scale * rays.vignetting[pix]));
-            } else {
+              code[0] = detail::sensorCode(sensor_model, luma(acc[i] * (scale * rays.vignetting[pix])), idx, 0);
+            } else {  // channel c draws its noise from the pixel's normal pair c
               const Eigen::Vector3f L = acc[i] * (scale * rays.vignetting[pix]);
-              ch[0] = L.x();
-              ch[1] = L.y();
-              ch[2] = L.z();
-            }
-            if (!noise) {  // the common case: scale, clamp, encode
-              for (int c = 0; c < nch; ++c)
-                out->image[size_t(idx) * channels + c] =
-                    encode(std::clamp(float(sensor.gain) * ch[c], 0.f, 255.f));
-              continue;
-            }
-            for (int c = 0; c < nch; ++c) {  // channel c uses normal pair c: (shot, read)
-              float shot_draw, read_draw;
-              frame_noise.normals(idx, std::uint32_t(c), &shot_draw, &read_draw);
-              float s = ch[c];
-              if (shot) s += std::sqrt(std::max(0.f, s) * inv_electrons_per_dn) * shot_draw;
-              float d = gain * s;
-              if (read) d += read_noise * read_draw;
-              out->image[size_t(idx) * channels + c] = encode(std::clamp(d, 0.f, 255.f));
+              for (int c = 0; c < 3; ++c) code[c] = detail::sensorCode(sensor_model, L(c), idx, std::uint32_t(c));
             }
           }
         }

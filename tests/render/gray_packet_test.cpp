@@ -310,37 +310,25 @@ TEST(GrayPacket, RotatedRaysAgreeAndRotate) {
 }
 
 // The 16-pixel sensor: AVX-512 and portable versions give the same codes, with and without noise,
-// gamma 1 and 2.2 (the encoding tables built as renderer.cpp builds them).
+// gamma 1 and 2.2.
 TEST(GrayPacket, SensorKernelsAgreeBitForBit) {
   if (!render::detail::grayPacketAvx512Available()) GTEST_SKIP() << "this CPU has no AVX-512F";
-  std::array<float, 256> th;
-  for (int k = 1; k <= 255; ++k) th[k - 1] = float(255.0 * std::pow((k - 0.5) / 255.0, 2.2));
-  th[255] = std::numeric_limits<float>::infinity();
-  const std::uint32_t first = std::bit_cast<std::uint32_t>(0x1p-14f) >> 15;
-  const std::uint32_t bins = (std::bit_cast<std::uint32_t>(256.f) >> 15) - first + 1;
-  std::vector<std::int32_t> start(bins);
-  for (std::uint32_t b = 0, code = 0; b < bins; ++b) {
-    const float edge = b == 0 ? 0.f : std::bit_cast<float>((b + first) << 15);
-    while (code < 255 && edge >= th[code]) ++code;
-    start[b] = std::int32_t(code);
-  }
+  render::detail::GammaTables gamma22;
+  render::detail::buildGammaTables(2.2, &gamma22);
+  EXPECT_EQ(gamma22.steps, 1);
   std::mt19937 rng(17);
   std::uniform_real_distribution<float> unit(0, 1);
   for (int variant = 0; variant < 8; ++variant) {
-    render::detail::GraySensor S;
+    render::detail::SensorModel S;
     S.scale = 255.f / 4;
     S.gain = 1.5f;
     S.shot = variant & 1;
     S.read = variant & 2;
-    S.linear = variant & 4;
+    S.gamma = variant & 4 ? nullptr : &gamma22;
     S.read_noise = 1.2f;
     S.inv_electrons_per_dn = 1.f / 20;
     S.key_a = 0x12345678u + variant;
     S.key_b = 0x9abcdef0u;
-    S.thresholds = th.data();
-    S.start_code = start.data();
-    S.first_bin = first;
-    S.steps = 1;
     for (int k = 0; k < 5000; ++k) {
       alignas(64) float acc[kPacketLanes], vig[kPacketLanes];
       alignas(64) std::uint32_t idx[kPacketLanes];
