@@ -72,18 +72,6 @@ inline float bilinearValue(const std::uint16_t* Y, std::int32_t i00, std::int32_
   return top + ay * (bottom - top);
 }
 
-// The cache lines of both rows of both levels' bilinear taps (the right-hand texels are nearly
-// always on the same lines), for the lanes in `lanes`.
-inline void prefetchTexels(const std::uint16_t* Y, const GrayLookup& q, std::uint32_t lanes) {
-  for (; lanes != 0; lanes &= lanes - 1) {
-    const int l = __builtin_ctz(lanes);
-    __builtin_prefetch(Y + q.taps[0][l]);
-    __builtin_prefetch(Y + q.taps[2][l]);
-    __builtin_prefetch(Y + q.taps[4][l]);
-    __builtin_prefetch(Y + q.taps[6][l]);
-  }
-}
-
 // One trilinear lookup of 16 lanes up to the texel indices: level of detail from the footprint on
 // the surface, level choice, reduced coordinates, the taps of both levels. In stages (level choice,
 // then texel indices), so that no load sits behind a select: GCC would turn such a select into a
@@ -228,7 +216,6 @@ void prepareGrayPacketScalar(const GrayTables& tb, const GrayLights& lt, const R
   const GrayTri* tris = tb.tris.data();
   const std::uint32_t* tri_offset = tb.tri_offset.data();
   const std::int32_t* level_offset = tb.level_offset.data();
-  const std::uint16_t* Y = tb.luminance.data();
 
   // Hit triangle (the dummy record 0 for a miss), normal facing the viewer, hit point.
   for (int l = 0; l < K; ++l) {
@@ -304,8 +291,6 @@ void prepareGrayPacketScalar(const GrayTables& tb, const GrayLights& lt, const R
   st->emissive_lanes = emissive;
   for (int l = 0; l < K; ++l) bind(tb.emissive[size_t(tris[tri[l]].emissive)], l);
   lookupScalar(level_offset, rh, footprint_rad, inv_cos, uv, tpm, slot, info, size, &st->emission);
-  prefetchTexels(Y, st->base, shade);
-  prefetchTexels(Y, st->emission, emissive);
 }
 
 void finishGrayPacketScalar(const GrayTables& tb, const GrayPacketState& st, float* out) {
@@ -658,8 +643,6 @@ __attribute__((target("avx512f"))) void prepareGrayPacketAvx512(const GrayTables
     lookup16(tb.level_offset.data(), e, t, footprint, inv_cos, bu, bv, bw, emissive_lanes, &st->emission);
   }
 #undef F
-  prefetchTexels(tb.luminance.data(), st->base, st->shade_lanes);
-  prefetchTexels(tb.luminance.data(), st->emission, st->emissive_lanes);
 }
 
 __attribute__((target("avx512f"))) void finishGrayPacketAvx512(const GrayTables& tb, const GrayPacketState& st,

@@ -96,9 +96,8 @@ struct GrayLights {
 void appendLuminance16(const std::vector<std::uint8_t>& rgba, const Eigen::Vector3f& factor,
                        HugePageVector<std::uint16_t>* out);
 
-/// A packet between the two halves of its shading: everything but the texel values, whose cache
-/// lines the first half has asked for (software prefetch), so that work in between (tracing the
-/// next packets) hides the memory latency.
+/// A packet between the two halves of its shading (prepare: everything up to the texel indices;
+/// finish: the texel reads and the radiance).
 struct alignas(64) GrayLookup {  ///< one trilinear texture lookup of 16 lanes, all but the texels
   std::int32_t taps[8][kPacketLanes];  ///< texel indices: 4 of the finer level, 4 of the coarser
   float ax[2][kPacketLanes], ay[2][kPacketLanes];  ///< bilinear weights of the two levels
@@ -115,7 +114,7 @@ struct alignas(64) GrayPacketState {
   std::uint32_t general_lanes = 0;   ///< hit lanes left to the general path
 };
 
-/// First half: triangle records, lighting, level of detail, texel indices; prefetches the texels.
+/// First half: triangle records, lighting, level of detail, texel indices.
 void prepareGrayPacket(const GrayTables& tables, const GrayLights& lights, const RTCRayHit16& rh,
                        const float* footprint_rad, GrayPacketState* state);
 /// Second half: out[l] = radiance of lane l (0 for misses and general lanes).

@@ -82,6 +82,11 @@ float uvDensity(const std::vector<Eigen::Vector2f>& uv, const Eigen::Matrix3f& T
   return world_area > 0 ? std::sqrt(uv_area / world_area) : 0.f;
 }
 
+bool isGrey(const Eigen::Vector3f& c) { return c(0) == c(1) && c(1) == c(2); }
+
+/// Rec. 709 luminance of linear RGB: what gray output records.
+float luma(const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
+
 const scenes::Material& defaultMaterial() {
   static const scenes::Material m;
   return m;
@@ -200,14 +205,12 @@ struct Renderer::Impl {
     g = detail::GrayTables();
     // One pyramid per (texture, folded colour factor); -1: the packet path cannot sample it.
     std::map<std::tuple<int, float, float, float>, int> slot_of;
-    const auto isGrey = [](const Eigen::Vector3f& c) { return c(0) == c(1) && c(1) == c(2); };
     auto slotOf = [&](const std::tuple<int, float, float, float>& key) {
       const auto it = slot_of.find(key);
       if (it != slot_of.end()) return it->second;
       const Eigen::Vector3f f(std::get<1>(key), std::get<2>(key), std::get<3>(key));
       return slot_of[key] = detail::addGrayTexture(scene.textures[std::get<0>(key)], f, &g);
     };
-    const auto luma = [](const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); };
     // Room for every pyramid at once (no reallocation of a few hundred MB while filling it): the
     // same (texture, factor) keys as below.
     auto foldedKey = [&](int ti, const Eigen::Vector3f& f, bool base) {
@@ -498,7 +501,6 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   const SensorOptions& sensor = options.sensor;
   const bool reuse_samples_for_geometry = per_pixel == 1;
   const bool want_geometry = options.want_range || options.want_normals || options.want_ids;
-  const auto isGrey = [](const Eigen::Vector3f& c) { return c(0) == c(1) && c(1) == c(2); };
   bool gray = !sensor.rgb && isGrey(sh.ambient);
   for (const auto& l : sh.point_lights) gray = gray && isGrey(l.intensity);
   for (const auto& l : sh.directional_lights) gray = gray && isGrey(l.irradiance);
@@ -523,7 +525,6 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
       gl.dir_irradiance.push_back(l.irradiance.x());
     }
   }
-  auto luma = [](const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); };
   // The sensor model of this frame (gray_packet.h); the gamma tables are kept while gamma stays.
   if (sensor.gamma != 1.0 && im.gamma_tables.gamma != sensor.gamma) detail::buildGammaTables(sensor.gamma, &im.gamma_tables);
   detail::SensorModel sensor_model;
@@ -544,16 +545,14 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
   // made from scheduling-dependent ranges would change a few pixels from run to run.
   constexpr size_t kChunkPixels = 256;
   const size_t chunks = (rays.pixel_count + kChunkPixels - 1) / kChunkPixels;
-  // The packet path is a software pipeline over the packets of a chunk, three in flight: packet k is
-  // traced (and its triangle records prefetched), packet k - 1 prepared (its texels prefetched) and
-  // packet k - 2 finished, so the memory latency of records and texels hides behind the tracing.
-  constexpr size_t kPrepareLag = 1, kFinishLag = 2;  // packets between tracing and each half (3 was no faster)
-  constexpr size_t kSlots = kFinishLag + 1;
+  // Packets are shaded one behind: packet k is traced (on the packet path its triangle records are
+  // prefetched) while packet k - 1 is shaded, so the record reads find the cache warm. (A deeper
+  // pipeline with texel prefetches as well measured no faster.)
+  constexpr size_t kSlots = 2;
   struct Slot {
     Packet pk;  // Embree leaves the rays' origins and directions as they were set
     alignas(64) float footprint[kPacket];
     int lanes = 0;
-    detail::GrayPacketState state;
   };
   // One pose for every sample (global shutter, no motion blur): the ray setup is vectorized.
   const bool one_pose = blur == 1 && rays.slot_count == 1;
@@ -607,16 +606,14 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
             rtcIntersect16(sl.pk.valid, rtc, &ctx, &sl.pk.rh);
             if (packets) detail::prefetchGrayRecords(im.gray_tables, sl.pk.rh);
           };
-          auto prepare = [&](Slot& sl) {
-            detail::prepareGrayPacket(im.gray_tables, im.gray_lights, sl.pk.rh, sl.footprint, &sl.state);
-          };
-          auto finish = [&](Slot& sl) {
+          auto shadePacket = [&](const Slot& sl) {
             const Packet& pk = sl.pk;
             if (packets) {
               alignas(64) float radiance[kPacket];
-              detail::finishGrayPacket(im.gray_tables, sl.state, radiance);
+              std::uint32_t general_lanes = 0;
+              detail::shadeGrayPacket(im.gray_tables, im.gray_lights, pk.rh, sl.footprint, radiance, &general_lanes);
               for (int l = 0; l < sl.lanes; ++l) acc_gray[pk.pixel[l]] += radiance[l];
-              for (std::uint32_t g = sl.state.general_lanes; g != 0; g &= g - 1) {  // materials left to
+              for (std::uint32_t g = general_lanes; g != 0; g &= g - 1) {  // materials left to
                 const int l = __builtin_ctz(g);                                       // the general path
                 if (l < sl.lanes) acc_gray[pk.pixel[l]] += luma(shadeLane(sl, l));
               }
@@ -630,14 +627,8 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
           // Radiance samples, (pixel, sample, blur) in order, filled into packets of 16 lanes.
           size_t filled = 0;  // packets traced so far in this chunk
           auto submit = [&] {
-            Slot& sl = slots[filled % kSlots];
-            trace(sl);
-            if (!packets) {
-              finish(sl);
-            } else {
-              if (filled >= kPrepareLag) prepare(slots[(filled - kPrepareLag) % kSlots]);
-              if (filled >= kFinishLag) finish(slots[(filled - kFinishLag) % kSlots]);
-            }
+            trace(slots[filled % kSlots]);
+            if (filled >= 1) shadePacket(slots[(filled - 1) % kSlots]);
             ++filled;
           };
           Slot* cur = &slots[0];
@@ -682,10 +673,7 @@ void Renderer::render(const RayView& rays, const PoseFunction& T_world_cam, std:
             }
           }
           if (cur->lanes > 0) submit();
-          if (packets) {  // drain the pipeline
-            for (size_t k = filled > kPrepareLag ? filled - kPrepareLag : 0; k < filled; ++k) prepare(slots[k % kSlots]);
-            for (size_t k = filled > kFinishLag ? filled - kFinishLag : 0; k < filled; ++k) finish(slots[k % kSlots]);
-          }
+          if (filled >= 1) shadePacket(slots[(filled - 1) % kSlots]);  // the last one
           Packet& pk = slots[0].pk;
           // Geometry along the pixel-centre rays at each row's time.
           if (!reuse_samples_for_geometry && want_geometry) {
