@@ -32,8 +32,9 @@ class FrameNoise {
     key_b_ = std::uint32_t(k >> 32);
   }
 
+  /// The frame whose keys are these (keyA(), keyB()), without mixing anything again.
   static FrameNoise fromKeys(std::uint32_t key_a, std::uint32_t key_b) {
-    FrameNoise f(0, 0);
+    FrameNoise f;
     f.key_a_ = key_a;
     f.key_b_ = key_b;
     return f;
@@ -55,6 +56,7 @@ class FrameNoise {
   }
 
  private:
+  FrameNoise() = default;
   std::uint32_t key_a_ = 0, key_b_ = 0;
 };
 
