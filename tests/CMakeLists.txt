@@ -10,6 +10,10 @@ palsim_add_test(opencv_reference_tests SOURCES camera/opencv_reference_test.cpp
 
 palsim_add_test(io_tests SOURCES io/calibration_io_test.cpp DEPS palsim_io)
 
+# EuRoC / ASL folder reader; one case reads a folder made by `palsim generate` (PALSIM_BIN).
+palsim_add_test(euroc_tests SOURCES io/euroc_test.cpp DEPS palsim_io)
+add_dependencies(euroc_tests palsim)
+
 palsim_add_test(cli_tests SOURCES cli/camera_cli_test.cpp DEPS palsim_io nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests palsim)
 
@@ -50,3 +54,26 @@ add_dependencies(generate_cli_tests palsim)
 palsim_add_test(bag_tests SOURCES sequence/bag_test.cpp DEPS palsim_rosbag_io palsim_rosbag opencv_core opencv_imgcodecs)
 set_target_properties(bag_tests PROPERTIES CXX_STANDARD 17)  # ROS1 message headers are not C++20
 add_dependencies(bag_tests palsim)
+
+# VIO front end on a rendered half-resolution PAL sequence: band, separation, determinism, gyro seed.
+palsim_add_test(vio_frontend_tests SOURCES vio/frontend_test.cpp
+                DEPS palsim_vio_frontend palsim_sequence palsim_io opencv_core opencv_imgcodecs)
+
+# vio/geometry: relative / absolute pose, triangulation, tangent basis, parallax on unit bearings
+# (z < 0 included); palsim_io for the built-in PAL calibration that sets the test noise.
+palsim_add_test(vio_geometry_tests SOURCES vio/geometry_test.cpp DEPS palsim_vio_geometry palsim_io)
+# Timing at front-end sizes (run by hand; not a ctest).
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(vio_geometry_benchmark vio/geometry_benchmark.cpp)
+  set_target_properties(vio_geometry_benchmark PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_include_directories(vio_geometry_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(vio_geometry_benchmark PRIVATE palsim_build_flags palsim_vio_geometry benchmark::benchmark)
+endif()
+
+# eval: ground truth of feature tracks (world points from range maps, true pixels, occlusion, depth
+# edges) against an independent route (TUM poses, calibration, exact rays cast by the renderer);
+# track files, scores, overlays.
+palsim_add_test(eval_tests SOURCES eval/track_truth_test.cpp
+                DEPS palsim_eval palsim_render palsim_scenes palsim_sequence palsim_io palsim_trajectories
+                     opencv_core opencv_imgcodecs)

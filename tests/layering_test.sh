@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Checks the module layering (README "Layout"): fails, naming the file and line, if
-#  - vio/ includes render/, scenes/, trajectories/ or sim/sequence/
+#  - vio/ includes anything but the foundation it runs on (sim/camera, sim/io, sim/rosbag, common):
+#    render/, scenes/, trajectories/, sim/sequence/, sim/imu/, eval/ or tools/ (it never sees ground truth)
+#  - eval/ includes vio/ or tools/ (it scores plain files of any estimator)
+#  - OpenGV outside vio/
 #  - the foundation (sim/camera, sim/imu, sim/io) includes anything above it
 #  - render/ includes anything from sim/
 #  - trajectories/ includes anything but the foundation (render, scenes, sim/sequence, vio, tools)
@@ -23,8 +26,10 @@ check() {  # check DESCRIPTION REGEX DIR...
   fi
 }
 inc='^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]'
-check "vio/ must not include render/, scenes/, trajectories/ or sim/sequence/" \
-  "${inc}(render|scenes|trajectories|sim/sequence)/" vio
+check "vio/ may include only sim/camera, sim/io, sim/rosbag and common (no render/, scenes/, trajectories/, sim/sequence/, sim/imu/, eval/, tools/)" \
+  "${inc}(render|scenes|trajectories|sim/sequence|sim/imu|eval|tools)/" vio
+check "eval/ must not include vio/ or tools/ (it scores plain files of any estimator)" \
+  "${inc}(vio|tools)/" eval
 check "the foundation (sim/camera, sim/imu, sim/io) must not include the modules above it" \
   "${inc}(render|scenes|trajectories|vio|sim/sequence|tools)/" sim/camera sim/imu sim/io sim/rosbag
 check "render/ must not include sim/ (it casts the rays it is handed)" "${inc}sim/" render
@@ -44,6 +49,13 @@ fi
 if ((${#not_scenes[@]})); then
   hits=$(grep -nE "${inc}tiny_gltf" "${not_scenes[@]}" 2>/dev/null)
   [ -n "$hits" ] && { echo "layering violation: only scenes/ may include tinygltf"; echo "$hits" | sed 's/^/  /'; fail=1; }
+fi
+# OpenGV only in vio/ (and its tests).
+mapfile -t not_vio < <(find . \( -path ./build -o -path ./.git -o -path ./vio -o -path ./tests \) -prune -o -type f \
+  \( -name '*.h' -o -name '*.hpp' -o -name '*.cpp' -o -name '*.cc' \) -print)
+if ((${#not_vio[@]})); then
+  hits=$(grep -nE "${inc}opengv/" "${not_vio[@]}" 2>/dev/null)
+  [ -n "$hits" ] && { echo "layering violation: only vio/ may include OpenGV"; echo "$hits" | sed 's/^/  /'; fail=1; }
 fi
 # ROS1 headers only in sim/rosbag/ (and the tests that read bags back).
 mapfile -t not_rosbag < <(find . \( -path ./build -o -path ./.git -o -path ./sim/rosbag -o -path ./tests \) -prune -o -type f \

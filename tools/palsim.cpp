@@ -9,6 +9,7 @@
 #include "tools/eval_command.h"
 #include "tools/generate_command.h"
 #include "tools/render_command.h"
+#include "tools/vio_command.h"
 #include "tools/cli_common.h"
 
 namespace palsim::cli {
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
   palsim::cli::addRenderCommands(app);
   palsim::cli::addGenerateCommand(app);
   palsim::cli::addBagCommand(app);
+  palsim::cli::addVioCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -11,6 +11,7 @@ PACKAGES=(
   libopencv-dev          # image I/O, KLT front end, cv::fisheye / cv::projectPoints references
   libopencv-contrib-dev  # cv::omnidir (ccalib), reference for the MEI model in tests
   libceres-dev           # VIO back end
+  libopengv-dev          # bearing-vector relative/absolute pose, RANSAC, triangulation (vio/ only)
   libembree-dev          # ray casting (render/ only)
   libopenexr-dev         # float range maps (render/ only)
   libtinygltf-dev        # glTF scenes (scenes/ only)

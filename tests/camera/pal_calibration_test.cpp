@@ -102,3 +102,28 @@ TEST(PalCalibration, ProjectionIsExactToThePolynomial) {
 
 }  // namespace
 }  // namespace palsim
+
+// config/calib/pal_640x480_camodocal.yaml is the same lens at half resolution: every ray projects to
+// the full-resolution pixel scaled about the image corner, u' = (u + 0.5) / 2 - 0.5. The scaled
+// coefficients are printed with 10 significant digits and the projections invert the polynomial to
+// machine precision, so the only error is the rounding of the coefficients: relative 5e-10 on a
+// radius of <= 250 px, i.e. < 1e-6 px.
+TEST(PalCalibration, HalfResolutionFileIsTheSameLens) {
+  const camera::Camera full = io::readCalibration(std::string(PALSIM_SOURCE_DIR) + "/config/calib/pal_camodocal.yaml").camera;
+  const camera::Camera half =
+      io::readCalibration(std::string(PALSIM_SOURCE_DIR) + "/config/calib/pal_640x480_camodocal.yaml").camera;
+  EXPECT_EQ(half.width(), 640);
+  EXPECT_EQ(half.height(), 480);
+  EXPECT_NEAR(half.thetaMinRad(), full.thetaMinRad(), 1e-6);
+  EXPECT_NEAR(half.thetaMaxRad(), full.thetaMaxRad(), 1e-6);
+  double worst = 0;
+  for (int i = 0; i < 400; ++i) {
+    const double theta = (40 + 75.0 * i / 399) * M_PI / 180, phi = 0.37 * i;
+    const Eigen::Vector3d ray(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
+    Eigen::Vector2d p_full, p_half;
+    ASSERT_TRUE(full.project(ray, &p_full));
+    ASSERT_TRUE(half.project(ray, &p_half));
+    worst = std::max(worst, (p_half - ((p_full.array() + 0.5) * 0.5 - 0.5).matrix()).norm());
+  }
+  EXPECT_LT(worst, 1e-6);
+}

@@ -1,0 +1,110 @@
+// Reading a sequence folder in the EuRoC / ASL layout back: the camera's image list, the IMU
+// stream and the calibration. One reader for the VIO (which runs on real folders too) and for
+// eval (which adds palsim's ground truth on top); it knows nothing of how a sequence was made.
+//
+// Layout read (DESIGN.md §5):
+//   DIR/mav0/cam0/data.csv     "#timestamp [ns],filename", one image per line, stamps strictly
+//                              increasing; filenames relative to DIR/mav0/cam0/data/
+//   DIR/mav0/cam0/sensor.yaml  T_BS (body_T_cam, row-major 4x4 under T_BS.data), optional
+//   DIR/mav0/imu0/data.csv     "#timestamp [ns],w_x,w_y,w_z [rad/s],a_x,a_y,a_z [m/s^2]"
+//   DIR/calib/                 palsim's calibration files, tried in this order:
+//                              cam0_camodocal.yaml (its LF-VIO mask keys set the band),
+//                              lfvio_config.yaml, kalibr_camchain_imucam.yaml
+//
+// CSV files: a UTF-8 BOM, CRLF line ends, blank lines and lines starting with '#' (the header) are
+// accepted, and spaces or tabs around the fields (EuRoC's own files have them after commas).
+//
+// Time stamps are int64 nanoseconds read from the decimal text, never through a double. IMU
+// sample order: t_ns strictly increasing. The camera-IMU offset td (t_imu = t_image + td) comes from
+// calib/kalibr_camchain_imucam.yaml (timeshift_cam_imu) or calib/lfvio_config.yaml (td) when
+// present, else 0.
+//
+// Extrinsic and td: every source present is read; the first in this order gives the value, and
+// every other one must agree with it (else EurocError naming both files):
+//   T_body_cam: mav0/cam0/sensor.yaml T_BS; Kalibr cam0.T_cam_imu inverted (R^T, -R^T t);
+//               LF-VIO / VINS extrinsicRotation + extrinsicTranslation (imu^R_cam, imu^p_cam;
+//               ignored when estimate_extrinsic is 2, VINS's "no prior"); else identity.
+//               Agreement: every entry within 1e-6. Each source must be a rigid transform (last
+//               row [0 0 0 1] and R^T R = I within 1e-6, det R > 0).
+//   td:         Kalibr cam0.timeshift_cam_imu (Kalibr: t_imu = t_cam + shift, the same sign as td);
+//               LF-VIO / VINS td (t_imu = t_image + td); else 0. Agreement: within 0.5 ns.
+// The calibration files searched are those of DIR/calib/, or only `calib_path` when one is given
+// (a Kalibr camchain then gives T_cam_imu and timeshift_cam_imu, an LF-VIO / VINS config its
+// extrinsics and td). palsim's cam0/sensor.yaml time_offset_s is not read (it repeats td).
+// palsim's camchain of a Scaramuzza lens has no Kalibr camera model (camera_model: scaramuzza):
+// given as calib_path it is a CalibrationError; cam0_camodocal.yaml is that lens's reference.
+// A real EuRoC folder (no calib/) reads with its sensor.yaml T_BS, td = 0 and no calibration: its
+// pinhole+radtan intrinsics in sensor.yaml are not read as a camera (give calib_path for that).
+//
+// Every error is a EurocError "FILE: line N: what was expected" (or "FILE: key 'k': ..."), for a
+// missing file, a wrong column count, a field that is not an integer or a finite number, a stamp
+// that does not increase, or an image file named in data.csv that does not exist. Errors inside a
+// calibration file read as a camera (readCalibration() and friends) propagate as the
+// CalibrationError of calibration_io.h, which names the file too; both are std::runtime_error.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sim/io/calibration_io.h"
+
+namespace palsim::io {
+
+class EurocError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// One camera frame: its stamp on the camera clock and the image file's full path.
+struct EurocImage {
+  std::int64_t t_ns = 0;
+  std::string path;
+};
+
+/// One IMU sample (EuRoC columns): body angular velocity and specific force, body axes.
+struct ImuSample {
+  std::int64_t t_ns = 0;
+  Eigen::Vector3d gyro_radps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_mps2 = Eigen::Vector3d::Zero();
+};
+
+struct EurocSequence {
+  std::string root;                        ///< DIR as given
+  std::vector<EurocImage> images;          ///< mav0/cam0/data.csv, in file order (= stamp order)
+  std::vector<ImuSample> imu;              ///< mav0/imu0/data.csv; empty when that file is absent
+  std::optional<Calibration> calibration;  ///< DIR/calib/ or calib_path (see above); empty when none
+  std::string calibration_path;            ///< the file it came from
+  /// body_T_cam: cam0/sensor.yaml's T_BS, else Kalibr's T_cam_imu inverted, else LF-VIO's
+  /// extrinsics, else identity (all present must agree, see the top of this file).
+  Eigen::Matrix4d T_body_cam = Eigen::Matrix4d::Identity();
+  double td_s = 0;  ///< t_imu = t_image + td
+  /// Where T_body_cam and td came from, "FILE (key)"; empty when defaulted (identity, 0). For tools
+  /// that echo the configuration they ran with.
+  std::string T_body_cam_source;
+  std::string td_source;
+};
+
+struct EurocReadOptions {
+  bool read_imu = true;           ///< false: skip mav0/imu0/data.csv
+  bool check_image_files = true;  ///< every file named in cam0/data.csv must exist
+  /// false: a folder without mav0/cam0/data.csv reads with no images (`palsim generate --imu-only`
+  /// writes none); true: that file missing is an EurocError.
+  bool require_images = true;
+};
+
+/// Reads DIR (see the top of this file). The calibration may be given instead of searched for:
+/// `calib_path` non-empty reads that file with readCalibration() and ignores DIR/calib/.
+EurocSequence readEurocSequence(const std::string& dir, const EurocReadOptions& options = {},
+                                const std::string& calib_path = "");
+
+/// mav0/cam0/data.csv alone (image_dir = the folder the filenames are relative to).
+std::vector<EurocImage> readEurocImageList(const std::string& csv_path, const std::string& image_dir,
+                                           bool check_files = true);
+/// mav0/imu0/data.csv alone.
+std::vector<ImuSample> readEurocImu(const std::string& csv_path);
+
+}  // namespace palsim::io

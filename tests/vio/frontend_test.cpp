@@ -1,0 +1,179 @@
+// The front end on a real rendered sequence (the built-in room at 640x480, the paper's PAL scaled):
+// band and angular separation of every detection, determinism over thread counts, the gyro
+// prediction at fast yaw, and bad input.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+
+#include "sim/io/euroc.h"
+#include "sim/sequence/config.h"
+#include "sim/sequence/generator.h"
+#include "tests/test_files.h"
+#include "vio/frontend/sequence_frontend.h"
+
+namespace fs = std::filesystem;
+using namespace palsim;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+// 1.5 s of fast handheld motion (yaw peaks at 2.2 rad/s), 20 Hz, 1 spp, at half the PAL's resolution.
+const char* kConfig = R"(name: frontend_test
+seed: 3
+scene: {room_texture_size: 512}
+calibration: PALSIM_SOURCE/config/calib/pal_640x480_camodocal.yaml
+trajectory: {type: palvio_motion, duration_s: 1.5, seed: 4, yaw_rate_peak_radps: 2.2}
+camera: {rate_hz: 20, spp: 1, write_depth: false}
+)";
+
+class FrontendOnSequence : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = palsim::testing::freshTempDir("palsim_frontend", "suite");
+    std::string text = kConfig;
+    text.replace(text.find("PALSIM_SOURCE"), 13, PALSIM_SOURCE_DIR);
+    std::ofstream(root_ / "seq.yaml") << text;
+    const sequence::SequenceConfig config =
+        sequence::loadSequenceConfig((root_ / "seq.yaml").string(), PALSIM_SOURCE_DIR, {});
+    sequence::GenerateOptions g;
+    g.out_dir = (root_ / "seq").string();
+    g.data_dir = PALSIM_SOURCE_DIR;
+    sequence::generateSequence(config, g);
+    seq_ = io::readEurocSequence((root_ / "seq").string());
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+  static fs::path root_;
+  static io::EurocSequence seq_;
+};
+fs::path FrontendOnSequence::root_;
+io::EurocSequence FrontendOnSequence::seq_;
+
+double thetaDeg(const Eigen::Vector3d& f) { return std::atan2(std::hypot(f.x(), f.y()), f.z()) / kDeg; }
+
+TEST_F(FrontendOnSequence, DetectsInTheBandWithAngularSeparation) {
+  ASSERT_TRUE(seq_.calibration.has_value());
+  vio::SequenceFrontendOptions o;
+  const vio::SequenceFrontendResult r = vio::runFrontend(seq_, o);
+  ASSERT_EQ(r.frames.size(), seq_.images.size());
+  const double lo = seq_.calibration->camera.thetaMinRad() / kDeg, hi = seq_.calibration->camera.thetaMaxRad() / kDeg;
+  const double cos_sep = std::cos(o.tracker.min_separation_deg * kDeg);
+  int neg = 0, total = 0;
+  for (const vio::TrackedFrame& f : r.frames) {
+    EXPECT_LE(int(f.features.size()), o.tracker.max_features);
+    for (std::size_t i = 0; i < f.features.size(); ++i) {
+      const vio::Feature& a = f.features[i];
+      EXPECT_NEAR(a.bearing.norm(), 1, 1e-12);
+      EXPECT_GE(thetaDeg(a.bearing), lo - 1e-9);
+      EXPECT_LE(thetaDeg(a.bearing), hi + 1e-9);
+      neg += a.bearing.z() < 0;
+      ++total;
+      // A new feature keeps the separation angle to every other feature of its frame.
+      if (a.age == 1)
+        for (std::size_t j = 0; j < f.features.size(); ++j)
+          if (j != i) EXPECT_LE(a.bearing.dot(f.features[j].bearing), cos_sep + 1e-12) << "feature " << a.id;
+    }
+  }
+  // The room is textured all round: the front end fills the band and the negative plane holds its
+  // share (an even density over the sphere in this band puts ~37 % there).
+  EXPECT_GT(double(total) / double(r.frames.size()), 0.6 * o.tracker.max_features);
+  EXPECT_GT(double(neg) / double(total), 0.25);
+  std::printf("features per frame %.1f, negative plane %.1f %%\n", double(total) / double(r.frames.size()),
+              100.0 * neg / total);
+}
+
+TEST_F(FrontendOnSequence, BandOptionHoldsForEveryFeature) {
+  vio::SequenceFrontendOptions o;
+  o.tracker.band_deg = {40.0, 90.0};
+  const vio::SequenceFrontendResult r = vio::runFrontend(seq_, o);
+  std::size_t n = 0;
+  for (const vio::TrackedFrame& f : r.frames)
+    for (const vio::Feature& a : f.features) {
+      EXPECT_GE(thetaDeg(a.bearing), 40 - 1e-9);
+      EXPECT_LE(thetaDeg(a.bearing), 90 + 1e-9);
+      EXPECT_GE(a.bearing.z(), -1e-12);
+      ++n;
+    }
+  EXPECT_GT(n, 0u);
+}
+
+TEST_F(FrontendOnSequence, SameTracksOnAnyThreadCount) {
+  vio::SequenceFrontendOptions o;
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  const std::string one = vio::trackCsv(vio::runFrontend(seq_, o).frames);
+  cv::setNumThreads(std::max(2, threads));
+  const std::string two = vio::trackCsv(vio::runFrontend(seq_, o).frames);
+  const std::string again = vio::trackCsv(vio::runFrontend(seq_, o).frames);
+  cv::setNumThreads(threads);
+  EXPECT_EQ(one, two);
+  EXPECT_EQ(two, again);
+  EXPECT_GT(one.size(), 1000u);
+}
+
+TEST_F(FrontendOnSequence, GyroPredictionKeepsTracksAtFastYaw) {
+  // At 20 Hz and up to 2.2 rad/s the image turns by up to 6.3 deg a frame, ~30 px at the outer rim
+  // of this half-resolution PAL. With a small window and no pyramid KLT cannot bridge that from the
+  // old position; seeded with the gyro rotation it starts within the translation-induced motion.
+  vio::SequenceFrontendOptions o;
+  o.tracker.klt_window_px = 11;
+  o.tracker.klt_levels = 0;
+  auto survival = [&](bool gyro) {
+    o.use_imu = gyro;
+    const vio::SequenceFrontendResult r = vio::runFrontend(seq_, o);
+    double carried = 0, before = 0;
+    for (std::size_t k = 1; k < r.frames.size(); ++k) {
+      carried += r.frames[k].num_tracked;
+      before += double(r.frames[k - 1].features.size());
+      if (gyro) EXPECT_TRUE(r.frames[k].predicted) << "frame " << k;
+    }
+    return carried / before;
+  };
+  const double with = survival(true), without = survival(false);
+  std::printf("share of tracks carried to the next frame: %.3f with the gyro, %.3f without\n", with, without);
+  EXPECT_GT(with, 0.85);
+  EXPECT_GT(with, without + 0.1);
+}
+
+TEST_F(FrontendOnSequence, BadImagesNameTheFileAndWhatWasExpected) {
+  const fs::path dir = root_ / "bad";
+  fs::create_directories(dir);
+  const std::string small = (dir / "small.png").string(), color = (dir / "color.png").string();
+  cv::imwrite(small, cv::Mat(100, 120, CV_8UC1, cv::Scalar(9)));
+  cv::imwrite(color, cv::Mat(480, 640, CV_8UC3, cv::Scalar(1, 2, 3)));
+  std::ofstream((dir / "junk.png").string()) << "not a png";
+  auto message = [](const std::string& path) {
+    try {
+      vio::readFrontendImage(path, 640, 480);
+    } catch (const vio::FrontendError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(small).find(small + ": expected 640x480"), std::string::npos) << message(small);
+  EXPECT_NE(message(small).find("got 120x100"), std::string::npos) << message(small);
+  EXPECT_NE(message(color).find("expected an 8-bit single-channel"), std::string::npos) << message(color);
+  EXPECT_NE(message((dir / "junk.png").string()).find("junk.png: cannot read"), std::string::npos);
+  EXPECT_NE(message((dir / "none.png").string()).find("none.png: cannot read"), std::string::npos);
+
+  vio::Tracker tracker(seq_.calibration->camera, vio::TrackerOptions{});
+  EXPECT_THROW(tracker.track(1, cv::Mat(480, 640, CV_16UC1)), vio::FrontendError);
+  tracker.track(5, cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)));
+  EXPECT_THROW(tracker.track(5, cv::Mat(480, 640, CV_8UC1, cv::Scalar(0))), vio::FrontendError);  // stamp repeats
+  vio::TrackerOptions bad;
+  bad.klt_window_px = 20;
+  try {
+    bad.validate();
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("klt_window_px"), std::string::npos);
+  }
+}
+
+}  // namespace

@@ -1,0 +1,3 @@
+# The in-tree VIO: one folder per stage, one library target each (DESIGN.md §7).
+add_subdirectory(geometry)
+add_subdirectory(frontend)

@@ -1,0 +1,77 @@
+#include "vio/frontend/sequence_frontend.h"
+
+#include <chrono>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+
+namespace palsim::vio {
+
+cv::Mat readFrontendImage(const std::string& path, int width, int height) {
+  const cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (img.empty()) throw FrontendError(path + ": cannot read the image (missing or not an image file)");
+  if (img.type() != CV_8UC1)
+    throw FrontendError(path + ": expected an 8-bit single-channel (gray) image, got " + std::to_string(img.channels()) +
+                        " channel(s) of " + (img.depth() == CV_8U ? "8" : img.depth() == CV_16U ? "16" : "other") +
+                        "-bit samples");
+  if (img.cols != width || img.rows != height)
+    throw FrontendError(path + ": expected " + std::to_string(width) + "x" + std::to_string(height) +
+                        " pixels (the calibration's size), got " + std::to_string(img.cols) + "x" +
+                        std::to_string(img.rows));
+  return img;
+}
+
+SequenceFrontendResult runFrontend(const io::EurocSequence& seq, const SequenceFrontendOptions& options) {
+  if (!seq.calibration) throw FrontendError(seq.root + ": no calibration found (calib/) and none given");
+  const camera::Camera& cam = seq.calibration->camera;
+  const std::int64_t n_images = std::int64_t(seq.images.size());
+  const std::int64_t first = options.first_frame;
+  const std::int64_t end = options.end_frame < 0 ? n_images : std::min(options.end_frame, n_images);
+  if (first < 0 || first >= end)
+    throw FrontendError(seq.root + ": frame range " + std::to_string(first) + ":" + std::to_string(end) +
+                        " is empty (the sequence has " + std::to_string(n_images) + " images)");
+
+  std::optional<CameraImuLink> link;
+  if (options.use_imu && !seq.imu.empty()) {
+    link = CameraImuLink{seq.T_body_cam.topLeftCorner<3, 3>(), seq.td_s};
+  }
+  Tracker tracker(cam, options.tracker, link);
+  SequenceFrontendResult result;
+  result.frames.reserve(std::size_t(end - first));
+  std::size_t next_imu = 0;
+  const std::int64_t td_ns = std::llround(seq.td_s * 1e9);
+  for (std::int64_t k = first; k < end; ++k) {
+    const io::EurocImage& im = seq.images[std::size_t(k)];
+    if (link) {
+      // Everything up to one sample past this image's IMU-clock time.
+      const std::int64_t t_imu = im.t_ns + td_ns;
+      while (next_imu < seq.imu.size()) {
+        tracker.addImu(seq.imu[next_imu]);
+        if (seq.imu[next_imu++].t_ns > t_imu) break;
+      }
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const cv::Mat img = readFrontendImage(im.path, cam.width(), cam.height());
+    result.read_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    result.frames.push_back(tracker.track(im.t_ns, img));
+    if (options.progress) options.progress(k - first + 1, end - first);
+  }
+  return result;
+}
+
+std::string trackCsv(const std::vector<TrackedFrame>& frames) {
+  std::string s = "#t_ns,track_id,u,v,status\n";
+  char buf[128];
+  for (const TrackedFrame& f : frames) {
+    for (const Feature& x : f.features) {
+      std::snprintf(buf, sizeof buf, "%lld,%lld,%.4f,%.4f,0\n", (long long)f.t_ns, (long long)x.id, x.px.x(), x.px.y());
+      s += buf;
+    }
+    for (const RejectedObservation& x : f.rejected) {
+      std::snprintf(buf, sizeof buf, "%lld,%lld,%.4f,%.4f,1\n", (long long)f.t_ns, (long long)x.id, x.px.x(), x.px.y());
+      s += buf;
+    }
+  }
+  return s;
+}
+
+}  // namespace palsim::vio

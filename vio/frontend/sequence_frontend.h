@@ -1,0 +1,44 @@
+// The front end run over a whole EuRoC-layout sequence folder: images read and checked, the IMU
+// fed in time order for the gyro prediction, and every frame's tracks kept, plus the plain track
+// file (t_ns,track_id,u,v,status) that eval/ scores. Used by `palsim vio track` and its benchmark.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "sim/io/euroc.h"
+#include "vio/frontend/tracker.h"
+
+namespace palsim::vio {
+
+struct SequenceFrontendOptions {
+  TrackerOptions tracker;
+  std::int64_t first_frame = 0;  ///< index into the sequence's image list
+  std::int64_t end_frame = -1;   ///< one past the last frame; -1 = to the end
+  bool use_imu = true;           ///< feed the sequence's IMU (gyro prediction) when it has one
+  /// Called after each frame with (frames done, frames total).
+  std::function<void(std::int64_t, std::int64_t)> progress;
+};
+
+struct SequenceFrontendResult {
+  std::vector<TrackedFrame> frames;
+  double read_ms = 0;  ///< reading and decoding the images (not part of the front end's time)
+};
+
+/// Reads one image for the front end: 8-bit gray, the calibration's size; FrontendError naming
+/// the file and what was expected otherwise (unreadable, colour, 16-bit, another size).
+cv::Mat readFrontendImage(const std::string& path, int width, int height);
+
+/// Runs the tracker over seq's images [first_frame, end_frame). The calibration is seq's
+/// (FrontendError if it has none); T_body_cam and td of seq link the IMU to the camera.
+SequenceFrontendResult runFrontend(const io::EurocSequence& seq, const SequenceFrontendOptions& options);
+
+/// The track file: "#t_ns,track_id,u,v,status" then one line per observation, status 0 = kept,
+/// 1 = removed by RANSAC at that frame. Pixels with 4 decimals (1e-4 px).
+std::string trackCsv(const std::vector<TrackedFrame>& frames);
+
+}  // namespace palsim::vio
