@@ -150,7 +150,9 @@ struct Projection {
   /// pixel's range; infinity where it saw nothing) [m]; NaN when not checked.
   double map_range_m = std::numeric_limits<double>::quiet_NaN();
   bool range_checked = false;  ///< false: no range map (or no valid pixel) to check occlusion with
-  bool at_depth_edge = false;  ///< px lies at a depth edge of this frame: visibility decided by the nearest pixel
+  /// px lies at a depth edge of this frame (or a partial cell at the rim of the valid region):
+  /// visibility was decided by the nearest pixel.
+  bool at_depth_edge = false;
   std::int64_t t_imu_ns = 0;   ///< IMU-clock instant of the row px lies on
 };
 

@@ -9,7 +9,8 @@
 //   status    optional: 0 = kept (default), 1 = removed at this frame by the front end's outlier
 //             rejection (RANSAC). Front ends write rejected observations too, so that the rejection's
 //             recall can be measured.
-// A track may skip frames; a (t_ns, track_id) pair appears at most once.
+// A track may skip frames; a (t_ns, track_id) pair appears at most once; an id is never reused for
+// another feature (a track's earliest observation defines what it tracks).
 //
 // What is scored. The FIRST observation of a track (its earliest frame) defines the world point: the
 // surface point seen at that pixel (SequenceTruth::worldPoint). Observation k of the track is then

@@ -44,12 +44,16 @@ struct TrackCliOptions {
   double min_separation_deg = 6;
   int window = 21;
   int levels = 3;
-  double fb_px = 0.5;
-  double ransac_deg = 0.3;
-  int ransac_window = 10;
+  double fb_px = 1.0;
+  double ransac_deg = 0.08;
+  std::vector<int> ransac_window = {3, 8, 16};
   int ref_half = 8;
   double ref_zncc = 0.9;
   double ref_corr_px = 1.0;
+  double ref_step = 0.005;
+  double quality = 0.01;
+  double min_eigen = 0;
+  int detect_level = 1;
   bool equalize = false;
   bool no_imu = false;
   bool quiet = false;
@@ -81,10 +85,16 @@ vio::TrackerOptions trackerOptions(const TrackCliOptions& o) {
   t.klt_levels = o.levels;
   t.fb_max_px = o.fb_px;
   t.ransac_threshold_deg = o.ransac_deg;
-  t.ransac_window_frames = o.ransac_window;
+  t.ransac_window_frames.clear();
+  for (int w : o.ransac_window)
+    if (w != 0) t.ransac_window_frames.push_back(w);
   t.ref_patch_half_px = o.ref_half;
   t.ref_min_zncc = o.ref_zncc;
   t.ref_max_correction_px = o.ref_corr_px;
+  t.ref_step_px = o.ref_step;
+  t.quality_level = o.quality;
+  t.min_eigenvalue = o.min_eigen;
+  t.detect_level = o.detect_level;
   t.equalize = o.equalize;
   t.predict_with_gyro = !o.no_imu;
   if (!o.band.empty()) t.band_deg = parseRange(o.band, "--band");
@@ -244,8 +254,8 @@ void runTrack(const TrackCliOptions& o) {
     }
     const double nf = double(std::max<std::size_t>(frames.size(), 1));
     std::printf("per frame: %.1f new, %.2f lost in KLT / fb / band, %.2f ended by the reference patch, %.2f removed by "
-                "RANSAC (%.2f of them over the %d-frame baseline)\n",
-                nn / nf, lk / nf, lr / nf, rj / nf, rw / nf, so.tracker.ransac_window_frames);
+                "RANSAC (%.2f of them over the wider baselines)\n",
+                nn / nf, lk / nf, lr / nf, rj / nf, rw / nf);
     if (!o.out.empty()) writeTextAtomic(o.out, tracks_text);
   }
   // Scoring against the ground truth, when the sequence has it.
@@ -342,10 +352,14 @@ void addVioCommands(CLI::App& app) {
   t->add_option("--levels", o->levels, "KLT pyramid levels")->capture_default_str();
   t->add_option("--fb-px", o->fb_px, "Forward-backward threshold [px]")->capture_default_str();
   t->add_option("--ransac-deg", o->ransac_deg, "RANSAC threshold: bearing to epipolar plane [deg]")->capture_default_str();
-  t->add_option("--ransac-window", o->ransac_window, "Second RANSAC against the frame this many back (0: off)")->capture_default_str();
+  t->add_option("--ransac-window", o->ransac_window, "RANSAC also against the frames this many back (e.g. 4,12; 0: none)")->delimiter(',')->capture_default_str();
   t->add_option("--ref-half", o->ref_half, "Reference-patch refinement: half size [px] (0: off)")->capture_default_str();
   t->add_option("--ref-zncc", o->ref_zncc, "Reference patch: minimum normalised correlation")->capture_default_str();
   t->add_option("--ref-max-px", o->ref_corr_px, "Reference patch: largest correction of KLT [px]")->capture_default_str();
+  t->add_option("--ref-step", o->ref_step, "Reference patch: stop when an update is below this [px]")->capture_default_str();
+  t->add_option("--detect-level", o->detect_level, "Pyramid level corners are scored on")->capture_default_str();
+  t->add_option("--quality", o->quality, "Shi-Tomasi: scores >= this times the frame's best")->capture_default_str();
+  t->add_option("--min-eigen", o->min_eigen, "Shi-Tomasi: absolute floor of the corner score")->capture_default_str();
   t->add_flag("--equalize", o->equalize, "CLAHE before tracking");
   t->add_flag("--no-imu", o->no_imu, "Do not seed KLT with the gyro rotation");
   t->add_option("--threads", o->threads, "OpenCV threads (default: all cores)");

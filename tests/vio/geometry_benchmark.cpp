@@ -26,9 +26,8 @@ Pairs makePairs(int n, int outlier_percent, double baseline_m, std::uint64_t see
   Pairs p{s.f1, s.f2};
   for (int k = 0; k < n; ++k) {
     p.f1[std::size_t(k)] = testing::perturb(rng, p.f1[std::size_t(k)], kSigma);
-    p.f2[std::size_t(k)] = k % 100 < outlier_percent
-                               ? testing::bandBearing(rng, kBand.lo_rad, kBand.hi_rad)
-                               : testing::perturb(rng, p.f2[std::size_t(k)], kSigma);
+    p.f2[std::size_t(k)] = k % 100 < outlier_percent ? testing::bandBearing(rng, kBand.lo_rad, kBand.hi_rad)
+                                                     : testing::perturb(rng, p.f2[std::size_t(k)], kSigma);
   }
   return p;
 }
@@ -48,11 +47,19 @@ void relativePose(benchmark::State& state, RelativePoseOptions::Solver solver, d
   state.counters["inliers"] = inliers;
 }
 
-void BM_RelativePoseStewenius(benchmark::State& s) { relativePose(s, RelativePoseOptions::Solver::kStewenius, 0.5); }
-void BM_RelativePoseNister(benchmark::State& s) { relativePose(s, RelativePoseOptions::Solver::kNister, 0.5); }
-void BM_RelativePoseEightPoint(benchmark::State& s) { relativePose(s, RelativePoseOptions::Solver::kEightPoint, 0.5); }
+void BM_RelativePoseStewenius(benchmark::State& s) {
+  relativePose(s, RelativePoseOptions::Solver::kStewenius, 0.5);
+}
+void BM_RelativePoseNister(benchmark::State& s) {
+  relativePose(s, RelativePoseOptions::Solver::kNister, 0.5);
+}
+void BM_RelativePoseEightPoint(benchmark::State& s) {
+  relativePose(s, RelativePoseOptions::Solver::kEightPoint, 0.5);
+}
 // The front end's common case: 30 Hz, a few millimetres between frames.
-void BM_RelativePoseTinyBaseline(benchmark::State& s) { relativePose(s, RelativePoseOptions::Solver::kStewenius, 0.005); }
+void BM_RelativePoseTinyBaseline(benchmark::State& s) {
+  relativePose(s, RelativePoseOptions::Solver::kStewenius, 0.005);
+}
 BENCHMARK(BM_RelativePoseStewenius)->Arg(0)->Arg(5)->Arg(30)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RelativePoseNister)->Arg(0)->Arg(5)->Arg(30)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RelativePoseEightPoint)->Arg(0)->Arg(5)->Arg(30)->Unit(benchmark::kMicrosecond);
@@ -62,8 +69,9 @@ void BM_AbsolutePose(benchmark::State& state) {
   SplitMix64 rng(8);
   auto s = testing::makePnpScene(rng, 100, kBand);
   for (int k = 0; k < 100; ++k)
-    s.f_cam[std::size_t(k)] = k % 100 < state.range(0) ? testing::bandBearing(rng, kBand.lo_rad, kBand.hi_rad)
-                                                      : testing::perturb(rng, s.f_cam[std::size_t(k)], kSigma);
+    s.f_cam[std::size_t(k)] = k % 100 < state.range(0)
+                                  ? testing::bandBearing(rng, kBand.lo_rad, kBand.hi_rad)
+                                  : testing::perturb(rng, s.f_cam[std::size_t(k)], kSigma);
   int iterations = 0;
   for (auto _ : state) {
     const AbsolutePose ap = estimateAbsolutePose(s.f_cam, s.p_world, {});
@@ -79,7 +87,8 @@ void BM_TriangulateTwoViews(benchmark::State& state) {
   const auto s = testing::makeTwoViewScene(rng, 256, 0.5, 30 * kDeg, kBand, kBand, 1 * kDeg);
   std::size_t k = 0;
   for (auto _ : state) {
-    const auto X = triangulate({{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), s.f1[k]}, {s.R_2_1, s.t_2_1, s.f2[k]}});
+    const auto X = triangulate(
+        {{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), s.f1[k]}, {s.R_2_1, s.t_2_1, s.f2[k]}});
     benchmark::DoNotOptimize(X);
     k = (k + 1) % s.f1.size();
   }

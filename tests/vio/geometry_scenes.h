@@ -66,8 +66,8 @@ struct TwoViewScene {
   std::vector<Eigen::Vector3d> X_1, f1, f2;
 };
 
-inline TwoViewScene makeTwoViewScene(SplitMix64& rng, int n, double baseline_m, double max_rotation_rad, Band band1,
-                                     Band band2, double min_parallax_rad = 0) {
+inline TwoViewScene makeTwoViewScene(SplitMix64& rng, int n, double baseline_m, double max_rotation_rad,
+                                     Band band1, Band band2, double min_parallax_rad = 0) {
   TwoViewScene s;
   s.R_2_1 = randomRotation(rng, max_rotation_rad);
   const Eigen::Vector3d c2_1 = baseline_m * randomUnit(rng);  // camera 2's centre in frame 1

@@ -61,7 +61,8 @@ const Pal& pal() {
     for (int a = 0; a < kAzimuths; ++a) {
       const double phi = 2 * M_PI * a / kAzimuths;
       auto ray = [&](double theta) {
-        return Eigen::Vector3d(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
+        return Eigen::Vector3d(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
+                               std::cos(theta));
       };
       Eigen::Vector2d px_lo, px_hi;
       cam.project(ray(cam.thetaMinRad()), &px_lo);
@@ -95,9 +96,9 @@ void expectNegativeAndEquatorial(const std::vector<Eigen::Vector3d>& f) {
 // Fisher information (σ = 1) of the 5-dof relative pose (left rotation increment, tangent increment
 // of t) from the Sampson residuals of `inliers`, at (R_2_1, t_2_1 unit).
 Eigen::Matrix<double, 5, 5> relativeInformation(const Eigen::Matrix3d& R_2_1, const Eigen::Vector3d& t_2_1,
-                                                 const std::vector<Eigen::Vector3d>& f1,
-                                                 const std::vector<Eigen::Vector3d>& f2,
-                                                 const std::vector<std::uint8_t>& inliers) {
+                                                const std::vector<Eigen::Vector3d>& f1,
+                                                const std::vector<Eigen::Vector3d>& f2,
+                                                const std::vector<std::uint8_t>& inliers) {
   Eigen::Matrix<double, 5, 5> I = Eigen::Matrix<double, 5, 5>::Zero();
   Eigen::Matrix<double, 1, 5> J;
   for (std::size_t k = 0; k < f1.size(); ++k) {
@@ -140,7 +141,8 @@ TEST_P(RelativeSolvers, NoiseFreeRecoversRotationAndTranslationDirection) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Geometry, RelativeSolvers,
-                         ::testing::Values(RelativePoseOptions::Solver::kStewenius, RelativePoseOptions::Solver::kNister,
+                         ::testing::Values(RelativePoseOptions::Solver::kStewenius,
+                                           RelativePoseOptions::Solver::kNister,
                                            RelativePoseOptions::Solver::kEightPoint));
 
 class AbsoluteSolvers : public ::testing::TestWithParam<AbsolutePoseOptions::Solver> {};
@@ -162,7 +164,8 @@ TEST_P(AbsoluteSolvers, NoiseFreeRecoversPose) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Geometry, AbsoluteSolvers,
-                         ::testing::Values(AbsolutePoseOptions::Solver::kKneip, AbsolutePoseOptions::Solver::kGao,
+                         ::testing::Values(AbsolutePoseOptions::Solver::kKneip,
+                                           AbsolutePoseOptions::Solver::kGao,
                                            AbsolutePoseOptions::Solver::kEPnP));
 
 TEST(Triangulation, NoiseFreeRecoversPointsFromTwoAndFourViews) {
@@ -177,7 +180,8 @@ TEST(Triangulation, NoiseFreeRecoversPointsFromTwoAndFourViews) {
   int triangulated = 0;
   for (std::size_t k = 0; k < s.f1.size(); ++k) {
     const Eigen::Vector3d X_world = R_cam1_world.transpose() * (s.X_1[k] - t_cam1_world);
-    std::vector<TriangulationView> views{{R_cam1_world, t_cam1_world, s.f1[k]}, {R_cam2_world, t_cam2_world, s.f2[k]}};
+    std::vector<TriangulationView> views{{R_cam1_world, t_cam1_world, s.f1[k]},
+                                         {R_cam2_world, t_cam2_world, s.f2[k]}};
     const auto X = triangulate(views);  // every point has >= 1 deg parallax: the default gate passes
     ASSERT_TRUE(X.has_value()) << "point " << k;
     EXPECT_LT((*X - X_world).norm(), 1e-9 * X_world.norm()) << "point " << k;
@@ -302,12 +306,14 @@ TEST(RelativePoseNoise, ErrorsMatchTheFirstOrderCovariance) {
     e.head<3>() = internal::logSO3(rp.R_2_1 * s.R_2_1.transpose());
     e.tail<2>() = tangentBasis(t_unit) * (rp.t_2_1 - t_unit);
     // The information at the true pose, from the noisy bearings the estimator used.
-    const Eigen::Matrix<double, 5, 5> I = relativeInformation(s.R_2_1, t_unit, f1, f2, rp.inliers) / (sigma * sigma);
+    const Eigen::Matrix<double, 5, 5> I =
+        relativeInformation(s.R_2_1, t_unit, f1, f2, rp.inliers) / (sigma * sigma);
     const double d2 = e.dot(I * e);
     EXPECT_LT(d2, 35.89) << "trial " << trial << ": rotation error " << e.head<3>().norm() / kDeg << " deg";
     sum_d2 += d2;
   }
-  std::printf("[ info     ] relative pose: sum of d^2 over %d trials = %.1f (chi^2(200): mean 200)\n", kTrials, sum_d2);
+  std::printf("[ info     ] relative pose: sum of d^2 over %d trials = %.1f (chi^2(200): mean 200)\n",
+              kTrials, sum_d2);
   EXPECT_GT(sum_d2, 118.87);
   EXPECT_LT(sum_d2, 309.84);
 }
@@ -343,7 +349,8 @@ TEST(AbsolutePoseNoise, ErrorsMatchTheFirstOrderCovariance) {
     EXPECT_LT(d2, 38.26) << "trial " << trial;
     sum_d2 += d2;
   }
-  std::printf("[ info     ] absolute pose: sum of d^2 over 40 trials = %.1f (chi^2(240): mean 240)\n", sum_d2);
+  std::printf("[ info     ] absolute pose: sum of d^2 over 40 trials = %.1f (chi^2(240): mean 240)\n",
+              sum_d2);
   EXPECT_GT(sum_d2, 149.84);
   EXPECT_LT(sum_d2, 358.88);
 }
@@ -374,7 +381,8 @@ TEST(TriangulationNoise, ErrorsMatchTheFirstOrderCovariance) {
     EXPECT_LT(d2, 30.66) << "point " << k;
     sum_d2 += d2;
   }
-  std::printf("[ info     ] triangulation: sum of d^2 over 200 points = %.1f (chi^2(600): mean 600)\n", sum_d2);
+  std::printf("[ info     ] triangulation: sum of d^2 over 200 points = %.1f (chi^2(600): mean 600)\n",
+              sum_d2);
   EXPECT_GT(sum_d2, 449.48);
   EXPECT_LT(sum_d2, 779.28);
 }
@@ -393,7 +401,8 @@ TEST(NegativePlane, RelativePose) {
   SplitMix64 rng(41);
   for (auto solver : {RelativePoseOptions::Solver::kStewenius, RelativePoseOptions::Solver::kNister,
                       RelativePoseOptions::Solver::kEightPoint}) {
-    const auto s = testing::makeTwoViewScene(rng, 150, 0.5, 15 * kDeg, negativeBand(), negativeBand(), 1 * kDeg);
+    const auto s =
+        testing::makeTwoViewScene(rng, 150, 0.5, 15 * kDeg, negativeBand(), negativeBand(), 1 * kDeg);
     expectAllNegative(s.f1);
     expectAllNegative(s.f2);
     RelativePoseOptions o;
@@ -425,12 +434,13 @@ TEST(NegativePlane, AbsolutePose) {
 
 TEST(NegativePlane, Triangulation) {
   SplitMix64 rng(43);
-  const auto s = testing::makeTwoViewScene(rng, 150, 0.5, 15 * kDeg, negativeBand(), negativeBand(), 1 * kDeg);
+  const auto s =
+      testing::makeTwoViewScene(rng, 150, 0.5, 15 * kDeg, negativeBand(), negativeBand(), 1 * kDeg);
   expectAllNegative(s.f1);
   expectAllNegative(s.f2);
   for (std::size_t k = 0; k < s.f1.size(); ++k) {
-    const auto X = triangulate({{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), s.f1[k]},
-                                {s.R_2_1, s.t_2_1, s.f2[k]}});
+    const auto X = triangulate(
+        {{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), s.f1[k]}, {s.R_2_1, s.t_2_1, s.f2[k]}});
     ASSERT_TRUE(X.has_value());
     EXPECT_LT((*X - s.X_1[k]).norm(), 1e-9 * s.X_1[k].norm());
   }
@@ -450,7 +460,7 @@ TEST(Determinism, SameSeedGivesIdenticalOutput) {
   o.seed = 77;
   const RelativePose a = estimateRelativePose(f1, f2, o), b = estimateRelativePose(f1, f2, o);
   ASSERT_TRUE(a.ok);
-  EXPECT_GT(a.iterations, 1);  // the sampling was exercised
+  EXPECT_GT(a.iterations, 1);       // the sampling was exercised
   EXPECT_TRUE(a.R_2_1 == b.R_2_1);  // bit-identical, not approximately equal
   EXPECT_TRUE(a.t_2_1 == b.t_2_1);
   EXPECT_EQ(a.inliers, b.inliers);
@@ -468,7 +478,8 @@ TEST(Determinism, SameSeedGivesIdenticalOutput) {
     p.f_cam[k] = k % 3 == 0 ? testing::randomUnit(rng) : testing::perturb(rng, p.f_cam[k], pal().sigma_rad);
   AbsolutePoseOptions ao;
   ao.seed = 5;
-  const AbsolutePose x = estimateAbsolutePose(p.f_cam, p.p_world, ao), y = estimateAbsolutePose(p.f_cam, p.p_world, ao);
+  const AbsolutePose x = estimateAbsolutePose(p.f_cam, p.p_world, ao),
+                     y = estimateAbsolutePose(p.f_cam, p.p_world, ao);
   ASSERT_TRUE(x.ok);
   EXPECT_TRUE(x.R_world_cam == y.R_world_cam);
   EXPECT_TRUE(x.t_world_cam == y.t_world_cam);
@@ -522,13 +533,15 @@ TEST(RotationOnly, NoisyAndTinyBaselinesKeepEveryPoint) {
 }
 
 TEST(TangentBasis, OrthonormalRightHandedForEveryDirection) {
-  std::vector<Eigen::Vector3d> dirs = {Eigen::Vector3d::UnitX(),  -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
-                                       -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ(),  -Eigen::Vector3d::UnitZ()};
+  std::vector<Eigen::Vector3d> dirs = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(),
+                                       Eigen::Vector3d::UnitY(), -Eigen::Vector3d::UnitY(),
+                                       Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
   SplitMix64 rng(54);
   for (int i = 0; i < 20000; ++i) dirs.push_back(testing::randomUnit(rng));
   for (int i = 0; i < 360; ++i) {  // the equator and its neighbourhood, and around the switch circle
     const double phi = i * kDeg;
-    for (double z : {0.0, 1e-12, -1e-12, 0.049, -0.049, -0.9, -0.9 + 1e-12, -0.9 - 1e-12, -1 + 1e-9, 1 - 1e-9}) {
+    for (double z :
+         {0.0, 1e-12, -1e-12, 0.049, -0.049, -0.9, -0.9 + 1e-12, -0.9 - 1e-12, -1 + 1e-9, 1 - 1e-9}) {
       const double r = std::sqrt(1 - z * z);
       dirs.emplace_back(r * std::cos(phi), r * std::sin(phi), z);
     }
@@ -548,7 +561,9 @@ TEST(TangentBasis, OrthonormalRightHandedForEveryDirection) {
     }
   }
   // The image axes at the optical axis.
-  EXPECT_LT((tangentBasis(Eigen::Vector3d::UnitZ()) - (Eigen::Matrix<double, 2, 3>() << 1, 0, 0, 0, 1, 0).finished()).norm(),
+  EXPECT_LT((tangentBasis(Eigen::Vector3d::UnitZ()) -
+             (Eigen::Matrix<double, 2, 3>() << 1, 0, 0, 0, 1, 0).finished())
+                .norm(),
             1e-15);
 }
 
@@ -597,21 +612,17 @@ TEST(Jacobians, SampsonResidualMatchesNumericTwin) {
     const Eigen::Vector3d f2 = testing::perturb(rng, s.f2[k], 0.01);
     Eigen::Matrix<double, 1, 5> J;
     internal::sampsonResidual(s.R_2_1, t, s.f1[k], f2, &J);
-    // The Jacobian holds the Sampson normalization s fixed: compare with c / s0, s0 at the base point.
-    const double r0 = internal::sampsonResidual(s.R_2_1, t, s.f1[k], f2);
-    const double c0 = f2.dot(t.cross(s.R_2_1 * s.f1[k]));
-    const double s0 = c0 / r0;
     const double h = 1e-6;
     for (int i = 0; i < 5; ++i) {
-      Eigen::Matrix<double, 5, 1> d = Eigen::Matrix<double, 5, 1>::Zero();
-      auto c_at = [&](double step) {
+      auto r_at = [&](double step) {
+        Eigen::Matrix<double, 5, 1> d = Eigen::Matrix<double, 5, 1>::Zero();
         d[i] = step;
         Eigen::Matrix3d R = s.R_2_1;
         Eigen::Vector3d tt = t;
         internal::retractRelative(d, &R, &tt);
-        return f2.dot(tt.cross(R * s.f1[k])) / s0;
+        return internal::sampsonResidual(R, tt, s.f1[k], f2);
       };
-      EXPECT_NEAR(J[i], (c_at(h) - c_at(-h)) / (2 * h), 1e-7) << "point " << k << " column " << i;
+      EXPECT_NEAR(J[i], (r_at(h) - r_at(-h)) / (2 * h), 1e-7) << "point " << k << " column " << i;
     }
   }
 }
@@ -754,7 +765,8 @@ TEST(NormalFailures, TooFewPointsOrNoParallaxAreResultsNotErrors) {
   // Two views from the same centre: zero parallax, no point.
   const Eigen::Vector3d f = testing::randomUnit(rng);
   const Eigen::Matrix3d R = testing::randomRotation(rng);
-  EXPECT_FALSE(triangulate({{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), f}, {R, Eigen::Vector3d::Zero(), R * f}})
+  EXPECT_FALSE(triangulate({{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), f},
+                            {R, Eigen::Vector3d::Zero(), R * f}})
                    .has_value());
   // Rays that meet behind both cameras: not in front.
   const Eigen::Vector3d X(0, 0, 3);

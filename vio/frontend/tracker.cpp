@@ -60,18 +60,22 @@ void TrackerOptions::validate() const {
       badOption("band_deg", "expected [min, max] with 0 <= min < max <= 180 degrees");
   }
   if (!(quality_level > 0 && quality_level < 1)) badOption("quality_level", "expected a value in (0, 1)");
+  if (!(min_eigenvalue >= 0)) badOption("min_eigenvalue", "expected >= 0");
   if (fast_threshold < 1 || fast_threshold > 254) badOption("fast_threshold", "expected 1..254");
   if (tile_px < 8 || tile_px > 512) badOption("tile_px", "expected 8..512 pixels");
   if (klt_window_px < 5 || klt_window_px % 2 == 0) badOption("klt_window_px", "expected an odd size >= 5");
   if (klt_levels < 0 || klt_levels > 8) badOption("klt_levels", "expected 0..8");
+  if (detect_level < 0 || detect_level > 3) badOption("detect_level", "expected 0..3");
   if (klt_max_iterations < 1) badOption("klt_max_iterations", "expected >= 1");
   if (!(klt_epsilon > 0)) badOption("klt_epsilon", "expected > 0");
-  if (!(fb_max_px > 0)) badOption("fb_max_px", "expected > 0 pixels");
+  if (!(fb_max_px >= 0)) badOption("fb_max_px", "expected >= 0 pixels (0: no backward check)");
   if (!(ransac_threshold_deg > 0 && ransac_threshold_deg < 10))
     badOption("ransac_threshold_deg", "expected (0, 10) degrees");
+  if (edge_margin_px < -1 || edge_margin_px > 64) badOption("edge_margin_px", "expected -1 (auto) or 0..64 pixels");
   if (ransac_min_points < 8) badOption("ransac_min_points", "expected >= 8");
-  if (ransac_window_frames < 0 || ransac_window_frames >= kMaxHistory)
-    badOption("ransac_window_frames", "expected 0.." + std::to_string(kMaxHistory - 1));
+  if (ransac_window_frames.size() > 4) badOption("ransac_window_frames", "expected at most 4 windows");
+  for (int w : ransac_window_frames)
+    if (w < 2 || w >= kMaxHistory) badOption("ransac_window_frames", "expected windows of 2.." + std::to_string(kMaxHistory - 1) + " frames");
   if (ref_patch_half_px < 0 || ref_patch_half_px > 32) badOption("ref_patch_half_px", "expected 0..32 pixels");
   if (ref_max_iterations < 1) badOption("ref_max_iterations", "expected >= 1");
   if (!(ref_min_zncc > -1 && ref_min_zncc < 1)) badOption("ref_min_zncc", "expected a value in (-1, 1)");
@@ -89,6 +93,16 @@ Tracker::Tracker(const camera::Camera& camera, const TrackerOptions& options,
   const camera::MaskImage m = camera_.mask();
   band_mask_ = cv::Mat(m.height, m.width, CV_8UC1);
   std::copy(m.data.begin(), m.data.end(), band_mask_.data);
+  const int margin = options_.edge_margin_px >= 0 ? options_.edge_margin_px : options_.ref_patch_half_px + 2;
+  if (margin > 0) {
+    // Pixels outside the image count as outside the band.
+    cv::Mat padded;
+    cv::copyMakeBorder(band_mask_, padded, margin, margin, margin, margin, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::erode(padded, padded, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * margin + 1, 2 * margin + 1)));
+    padded(cv::Rect(margin, margin, m.width, m.height)).copyTo(band_mask_);
+  }
+  if (cv::countNonZero(band_mask_) == 0)
+    badOption("edge_margin_px", "no pixel of the band is " + std::to_string(margin) + " px inside its edge");
 
   const int T = options_.tile_px;
   tiles_x_ = (m.width + T - 1) / T;
@@ -96,7 +110,7 @@ Tracker::Tracker(const camera::Camera& camera, const TrackerOptions& options,
   tile_in_band_.assign(std::size_t(tiles_x_) * tiles_y_, 0);
   for (int v = 0; v < m.height; ++v)
     for (int u = 0; u < m.width; ++u)
-      if (m.data[std::size_t(v) * m.width + u]) tile_in_band_[std::size_t(v / T) * tiles_x_ + u / T] = 1;
+      if (band_mask_.at<std::uint8_t>(v, u)) tile_in_band_[std::size_t(v / T) * tiles_x_ + u / T] = 1;
 
   // The largest pixel distance the separation angle spans anywhere in the band bounds how many
   // tiles the NMS has to look at around a candidate.
@@ -110,6 +124,11 @@ Tracker::Tracker(const camera::Camera& camera, const TrackerOptions& options,
   const double reach_px = options_.min_separation_deg * kDegToRad * px_per_rad;
   nms_tile_reach_ = std::max(1, int(std::ceil(reach_px / T)));
   if (options_.equalize) clahe_ = cv::createCLAHE(3.0, cv::Size(8, 8));
+}
+
+bool Tracker::inMask(const cv::Point2f& p) const {
+  const int u = int(std::lround(p.x)), v = int(std::lround(p.y));
+  return u >= 0 && v >= 0 && u < band_mask_.cols && v < band_mask_.rows && band_mask_.at<std::uint8_t>(v, u) != 0;
 }
 
 void Tracker::addImu(const io::ImuSample& sample) {
@@ -197,13 +216,16 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
     std::vector<float> err;
     cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st, err, win, options_.klt_levels, crit, flags);
     std::vector<cv::Point2f> pb = p0;
-    cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, pb, st_back, err, win, options_.klt_levels, crit,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
-    const double fb2 = options_.fb_max_px * options_.fb_max_px;
+    if (options_.fb_max_px > 0)
+      cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, pb, st_back, err, win, options_.klt_levels, crit,
+                               cv::OPTFLOW_USE_INITIAL_FLOW);
+    else
+      st_back.assign(p0.size(), 1);
+    const double fb2 = options_.fb_max_px > 0 ? options_.fb_max_px * options_.fb_max_px : HUGE_VAL;
     for (std::size_t i = 0; i < tracks_.size(); ++i) {
       const cv::Point2f d = pb[i] - p0[i];
       Eigen::Vector3d f;
-      if (!st[i] || !st_back[i] || double(d.x) * d.x + double(d.y) * d.y > fb2 ||
+      if (!st[i] || !st_back[i] || double(d.x) * d.x + double(d.y) * d.y > fb2 || !inMask(p1[i]) ||
           !camera_.unproject(Eigen::Vector2d(p1[i].x, p1[i].y), &f)) {
         ++out.lost_klt;
         continue;
@@ -256,7 +278,7 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
     std::vector<std::size_t> idx(survivors.size());
     for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
     Eigen::Matrix3d R_cur_prev;
-    const std::uint64_t seed = options_.seed + 2 * std::uint64_t(frame_index_);
+    const std::uint64_t seed = options_.seed + 8 * std::uint64_t(frame_index_);
     if (removeOutliers(idx, f_prev, f_cur, seed, false, &R_cur_prev) && !have_gyro)
       R_prev_cur = R_cur_prev.transpose();
     dropMarked(&f_prev);
@@ -280,8 +302,9 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
   t0 = std::chrono::steady_clock::now();
   const int N = TrackerOptions::kMaxHistory;
   for (Track& t : survivors) t.history[std::size_t(frame_index_ % N)] = t.bearing;
-  const int W = options_.ransac_window_frames;
-  if (W > 0 && frame_index_ >= W) {
+  for (std::size_t w = 0; w < options_.ransac_window_frames.size(); ++w) {
+    const int W = options_.ransac_window_frames[w];
+    if (frame_index_ < W) continue;
     std::vector<std::size_t> idx;
     std::vector<Eigen::Vector3d> fa, fb;
     for (std::size_t i = 0; i < survivors.size(); ++i)
@@ -290,7 +313,7 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
         fa.push_back(survivors[i].history[std::size_t((frame_index_ - W) % N)]);
         fb.push_back(survivors[i].bearing);
       }
-    removeOutliers(idx, fa, fb, options_.seed + 2 * std::uint64_t(frame_index_) + 1, true, nullptr);
+    removeOutliers(idx, fa, fb, options_.seed + 8 * std::uint64_t(frame_index_) + 1 + w, true, nullptr);
     dropMarked(&f_prev);
   }
   out.timing.ransac_ms += msSince(t0);
@@ -310,7 +333,7 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
 
   // --- detection where features are missing -----------------------------------------------------
   t0 = std::chrono::steady_clock::now();
-  if (int(survivors.size()) < options_.max_features) detect(image, &survivors, &out.features);
+  if (int(survivors.size()) < options_.max_features) detect(image, pyramid, &survivors, &out.features);
   out.num_new = int(out.features.size()) - out.num_tracked;
   out.timing.detect_ms = msSince(t0);
 
@@ -327,7 +350,8 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
   return out;
 }
 
-void Tracker::detect(const cv::Mat& image, std::vector<Track>* tracks, std::vector<Feature>* out) {
+void Tracker::detect(const cv::Mat& image, const std::vector<cv::Mat>& pyramid, std::vector<Track>* tracks,
+                     std::vector<Feature>* out) {
   const int T = options_.tile_px;
   const int W = image.cols, H = image.rows;
   // Where a new feature could still be accepted: the band minus a disc around every feature whose
@@ -367,11 +391,17 @@ void Tracker::detect(const cv::Mat& image, std::vector<Track>* tracks, std::vect
     int u, v;
   };
   std::vector<Candidate> cands;
+  // Corners are scored on pyramid level L (detect_level): a quarter of the pixels per level, and
+  // the corners found there are the ones KLT's coarse levels lock on to. A candidate is then placed
+  // on the best level-0 pixel of its footprint (refineCorner below).
+  const int L = std::min(options_.detect_level, options_.klt_levels);
+  const int S = 1 << L;
+  const cv::Mat& img = pyramid[std::size_t(2 * L)];  // buildOpticalFlowPyramid with derivatives: image, gradient, ...
+  const cv::Rect img_rect(0, 0, img.cols, img.rows);
   // Runs of free tiles along each tile row are scored in one call each; the ROI is grown by a
   // border so the corner score at the run's edge sees real neighbours.
   const int border = 3;
   float best = 0;
-  std::vector<Candidate> row_cands;
   for (int ty = 0; ty < tiles_y_; ++ty) {
     int tx = 0;
     while (tx < tiles_x_) {
@@ -384,28 +414,33 @@ void Tracker::detect(const cv::Mat& image, std::vector<Track>* tracks, std::vect
       while (tx_end < tiles_x_ && tile_in_band_[std::size_t(ty) * tiles_x_ + tx_end] &&
              !occupied[std::size_t(ty) * tiles_x_ + tx_end])
         ++tx_end;
-      const cv::Rect inner(tx * T, ty * T, std::min(tx_end * T, W) - tx * T, std::min((ty + 1) * T, H) - ty * T);
+      const cv::Rect inner0(tx * T, ty * T, std::min(tx_end * T, W) - tx * T, std::min((ty + 1) * T, H) - ty * T);
+      const cv::Rect inner = cv::Rect(inner0.x / S, inner0.y / S, (inner0.width + S - 1) / S, (inner0.height + S - 1) / S) & img_rect;
       const cv::Rect outer = (cv::Rect(inner.x - border, inner.y - border, inner.width + 2 * border,
-                                       inner.height + 2 * border)) & cv::Rect(0, 0, W, H);
-      const cv::Mat roi = image(outer);
+                                       inner.height + 2 * border)) & img_rect;
+      const cv::Mat roi = img(outer);
       const int ox = inner.x - outer.x, oy = inner.y - outer.y;
+      auto freeAt = [&](int x, int y) {  // ROI coordinates at level L -> the level-0 free mask
+        const int u = std::min((outer.x + x) * S + S / 2, W - 1), v = std::min((outer.y + y) * S + S / 2, H - 1);
+        return free_mask_.at<std::uint8_t>(v, u) != 0;
+      };
       if (options_.detector == TrackerOptions::Detector::kShiTomasi) {
         cv::Mat eig;
         cv::cornerMinEigenVal(roi, eig, 3, 3);
-        // 3x3 local maxima inside the band.
+        // 3x3 local maxima on free pixels.
         for (int y = std::max(oy, 1); y < std::min(oy + inner.height, eig.rows - 1); ++y) {
           const float* r0 = eig.ptr<float>(y - 1);
           const float* r1 = eig.ptr<float>(y);
           const float* r2 = eig.ptr<float>(y + 1);
-          const std::uint8_t* mrow = free_mask_.ptr<std::uint8_t>(outer.y + y);
           for (int x = std::max(ox, 1); x < std::min(ox + inner.width, eig.cols - 1); ++x) {
-            const float s = r1[x];
-            if (s <= 0 || !mrow[outer.x + x]) continue;
-            if (s < r1[x - 1] || s <= r1[x + 1] || s < r0[x - 1] || s < r0[x] || s < r0[x + 1] || s <= r2[x - 1] ||
-                s <= r2[x] || s <= r2[x + 1])
+            const float sc = r1[x];
+            if (sc <= 0) continue;
+            if (sc < r1[x - 1] || sc <= r1[x + 1] || sc < r0[x - 1] || sc < r0[x] || sc < r0[x + 1] ||
+                sc <= r2[x - 1] || sc <= r2[x] || sc <= r2[x + 1])
               continue;
-            cands.push_back({s, outer.x + x, outer.y + y});
-            best = std::max(best, s);
+            if (!freeAt(x, y)) continue;
+            cands.push_back({sc, outer.x + x, outer.y + y});
+            best = std::max(best, sc);
           }
         }
       } else {
@@ -414,7 +449,7 @@ void Tracker::detect(const cv::Mat& image, std::vector<Track>* tracks, std::vect
         for (const cv::KeyPoint& kp : kps) {
           const int x = int(kp.pt.x), y = int(kp.pt.y);
           if (x < ox || y < oy || x >= ox + inner.width || y >= oy + inner.height) continue;
-          if (!free_mask_.at<std::uint8_t>(outer.y + y, outer.x + x)) continue;
+          if (!freeAt(x, y)) continue;
           cands.push_back({kp.response, outer.x + x, outer.y + y});
         }
       }
@@ -422,20 +457,39 @@ void Tracker::detect(const cv::Mat& image, std::vector<Track>* tracks, std::vect
     }
   }
   if (options_.detector == TrackerOptions::Detector::kShiTomasi) {
-    const float floor_score = float(options_.quality_level) * best;
+    const float floor_score = std::max(float(options_.quality_level) * best, float(options_.min_eigenvalue));
     std::erase_if(cands, [&](const Candidate& c) { return c.score < floor_score; });
   }
   // Strongest first; ties by pixel index so the order never depends on the sort's internals.
   std::sort(cands.begin(), cands.end(), [&](const Candidate& a, const Candidate& b) {
     if (a.score != b.score) return a.score > b.score;
-    return std::size_t(a.v) * W + a.u < std::size_t(b.v) * W + b.u;
+    return std::size_t(a.v) * std::size_t(img.cols) + a.u < std::size_t(b.v) * std::size_t(img.cols) + b.u;
   });
 
   const double cos_sep = std::cos(options_.min_separation_deg * kDegToRad);
   const int reach = nms_tile_reach_;
   int n = int(tracks->size());
-  for (const Candidate& c : cands) {
+  for (const Candidate& c0 : cands) {
     if (n >= options_.max_features) break;
+    Candidate c = c0;
+    if (S > 1) {
+      // The best level-0 corner score within the candidate's footprint (S x S pixels, plus one).
+      const cv::Rect foot = cv::Rect(c0.u * S - 1, c0.v * S - 1, S + 2, S + 2) & cv::Rect(0, 0, W, H);
+      const cv::Rect ext = cv::Rect(foot.x - 2, foot.y - 2, foot.width + 4, foot.height + 4) & cv::Rect(0, 0, W, H);
+      cv::Mat eig;
+      cv::cornerMinEigenVal(image(ext), eig, 3, 3);
+      float bs = -1;
+      for (int y = foot.y; y < foot.y + foot.height; ++y)
+        for (int x = foot.x; x < foot.x + foot.width; ++x) {
+          const float e = eig.at<float>(y - ext.y, x - ext.x);
+          if (e > bs && free_mask_.at<std::uint8_t>(y, x)) {
+            bs = e;
+            c.u = x;
+            c.v = y;
+          }
+        }
+      if (bs < 0) continue;
+    }
     Eigen::Vector3d f;
     if (!camera_.unproject(Eigen::Vector2d(c.u, c.v), &f)) continue;
     const auto [tx, ty] = tileOf(c.u, c.v);
@@ -603,14 +657,14 @@ bool Tracker::refine(const cv::Mat& image, Track* t) const {
     A = A_new;
     p -= step;
     if ((p - p_klt).norm() > options_.ref_max_correction_px) return false;
-    if (step.squaredNorm() < 1e-6 && d.head<4>().squaredNorm() < 1e-8) break;  // 1e-3 px, 1e-4 of the shape
+    if (step.squaredNorm() < options_.ref_step_px * options_.ref_step_px) break;
   }
   if (zncc < options_.ref_min_zncc) return false;
   // The shape beyond the rotation's may only be a moderate perspective change.
   const Eigen::JacobiSVD<Eigen::Matrix2d> svd(A_rot.inverse() * A);
   if (svd.singularValues()[0] > 2 || svd.singularValues()[1] < 0.5) return false;
   Eigen::Vector3d f;
-  if (!camera_.unproject(p, &f)) return false;
+  if (!inMask(cv::Point2f(float(p.x()), float(p.y()))) || !camera_.unproject(p, &f)) return false;
   t->px = cv::Point2f(float(p.x()), float(p.y()));
   t->bearing = f;
   t->A = A;

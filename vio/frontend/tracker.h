@@ -55,26 +55,35 @@ struct TrackerOptions {
   std::optional<std::pair<double, double>> band_deg;
   Detector detector = Detector::kShiTomasi;
   double quality_level = 0.01;     ///< Shi-Tomasi: keep scores >= quality * the best score of the frame
+  /// Shi-Tomasi: absolute floor of the score (the smaller eigenvalue of the 3x3 structure tensor of
+  /// OpenCV's cornerMinEigenVal, normalised gradients, on the detection level).
+  double min_eigenvalue = 0;
   int fast_threshold = 20;         ///< FAST: intensity difference (DN)
-  int tile_px = 32;                ///< detection runs only on tiles of this size that hold no feature
+  /// Features keep this far (pixels) from the band's edge, so that no corner score, KLT window or
+  /// reference patch reaches past it: outside the band a lens images nothing (a PAL's blind centre
+  /// and its dark rim), and the edge itself is a strong, static contour. -1 = ref_patch_half_px + 2.
+  int edge_margin_px = -1;
+  int tile_px = 32;                ///< corners are scored only on tiles of this size with free pixels
+  int detect_level = 1;            ///< pyramid level corners are scored on (<= klt_levels), 0 = full resolution
   bool equalize = false;           ///< CLAHE (clip 3, 8x8 tiles) before tracking and detection
   int klt_window_px = 21;          ///< KLT window (odd), pixels; LF-VIO uses 41 on the PAL
   int klt_levels = 3;              ///< pyramid levels above the base (OpenCV maxLevel)
   int klt_max_iterations = 30;
   double klt_epsilon = 0.01;       ///< px
-  double fb_max_px = 0.5;          ///< forward-backward: |p - back(forward(p))| <= this, pixels
+  double fb_max_px = 1.0;          ///< forward-backward: |p - back(forward(p))| <= this, pixels
   /// Drift-free refinement: every frame, each track's position is refined against the patch it had
   /// when it was detected, warped by the local image map that the camera rotation since then
   /// induces through the lens (see tracker.cpp). 0 = off (frame-to-frame KLT only).
   int ref_patch_half_px = 8;       ///< patch of (2h+1)^2 pixels
   int ref_max_iterations = 10;
+  double ref_step_px = 0.005;      ///< the alignment stops when an update moves the patch less than this
   double ref_min_zncc = 0.9;       ///< below: the appearance changed too much, the track ends
   double ref_max_correction_px = 1.0;  ///< refinement moving further from KLT's answer ends the track
-  double ransac_threshold_deg = 0.3;  ///< angle between a bearing and its epipolar plane
-  /// A second RANSAC between this frame and the one this many frames back, on the tracks seen in
-  /// both: a wider baseline exposes tracks that slide slowly (T-junctions, drift) that no
-  /// frame-to-frame test sees. 0 = off. At most kMaxHistory.
-  int ransac_window_frames = 10;
+  double ransac_threshold_deg = 0.08;  ///< Sampson angle of a bearing pair to its epipolar geometry
+  /// Further RANSACs between this frame and the ones this many frames back, on the tracks seen in
+  /// both: a wider baseline exposes tracks that slide slowly (T-junctions, a KLT lock on a
+  /// neighbouring texture) that no frame-to-frame test sees. Each in [2, kMaxHistory); empty = off.
+  std::vector<int> ransac_window_frames = {3, 8, 16};
   int ransac_min_points = 12;      ///< fewer matched tracks: no RANSAC this frame
   bool predict_with_gyro = true;   ///< use IMU samples (when given) to seed KLT
   std::uint64_t seed = 1;
@@ -139,7 +148,7 @@ class Tracker {
 
   const camera::Camera& camera() const { return camera_; }
   const TrackerOptions& options() const { return options_; }
-  /// 255 inside the band the tracker detects and tracks in.
+  /// 255 where the tracker detects and tracks: the band, edge_margin_px inside its edge.
   const cv::Mat& bandMask() const { return band_mask_; }
 
  private:
@@ -161,8 +170,10 @@ class Tracker {
   };
 
   bool gyroRotation(std::int64_t t0_imu_ns, std::int64_t t1_imu_ns, Eigen::Matrix3d* R_b0_b1) const;
-  void detect(const cv::Mat& image, std::vector<Track>* tracks, std::vector<Feature>* out);
+  void detect(const cv::Mat& image, const std::vector<cv::Mat>& pyramid, std::vector<Track>* tracks,
+              std::vector<Feature>* out);
   bool makeReference(const cv::Mat& image, Track* t) const;
+  bool inMask(const cv::Point2f& px) const;
   bool refine(const cv::Mat& image, Track* t) const;
   Eigen::Matrix<double, 3, 2> liftJacobian(const Eigen::Vector2d& px) const;
 

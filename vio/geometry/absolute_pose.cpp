@@ -1,10 +1,9 @@
 #include "vio/geometry/absolute_pose.h"
 
+#include <memory>
 #include <opengv/absolute_pose/CentralAbsoluteAdapter.hpp>
 #include <opengv/sac/Ransac.hpp>
 #include <opengv/sac_problems/absolute_pose/AbsolutePoseSacProblem.hpp>
-
-#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -24,9 +23,13 @@ using opengv::sac_problems::absolute_pose::AbsolutePoseSacProblem;
 // [R_world_cam | t_world_cam].
 class SeededAbsolutePoseProblem final : public AbsolutePoseSacProblem {
  public:
-  SeededAbsolutePoseProblem(adapter_t& adapter, algorithm_t algorithm, const std::vector<Eigen::Vector3d>& f_cam,
+  SeededAbsolutePoseProblem(adapter_t& adapter, algorithm_t algorithm,
+                            const std::vector<Eigen::Vector3d>& f_cam,
                             const std::vector<Eigen::Vector3d>& p_world, std::uint64_t seed)
-      : AbsolutePoseSacProblem(adapter, algorithm, /*randomSeed=*/false), f_cam_(f_cam), p_world_(p_world), rng_(seed) {}
+      : AbsolutePoseSacProblem(adapter, algorithm, /*randomSeed=*/false),
+        f_cam_(f_cam),
+        p_world_(p_world),
+        rng_(seed) {}
 
   void getSamples(int& /*iterations*/, std::vector<int>& samples) override {
     internal::drawSample(rng_, getSampleSize(), &shuffled_indices_, &samples);
@@ -47,24 +50,20 @@ class SeededAbsolutePoseProblem final : public AbsolutePoseSacProblem {
   SplitMix64 rng_;
 };
 
-// Levenberg-Marquardt on SO(3) x R³ minimizing 0.5 Σ |B(f) (P/|P| - f)|² over `inliers`.
-internal::CamPose refine(const std::vector<Eigen::Vector3d>& f_cam, const std::vector<Eigen::Vector3d>& p_world,
-                         const std::vector<int>& inliers, const internal::CamPose& start) {
-  auto cost = [&](const internal::CamPose& s) {
-    double c = 0;
-    for (int i : inliers)
-      c += 0.5 * internal::sphereResidual(s.R_cam_world, s.t_cam_world, p_world[std::size_t(i)], f_cam[std::size_t(i)])
-                     .squaredNorm();
-    return c;
-  };
-  auto linearize = [&](const internal::CamPose& s, Eigen::Matrix<double, 6, 6>* H, Eigen::Matrix<double, 6, 1>* g) {
+// Levenberg-Marquardt on SO(3) x R³ minimizing 0.5 Σ |B(f) (P/|P| - f)|² over `inliers` (step
+// tolerance 1e-10 rad / m, as in relative_pose.cpp).
+internal::CamPose refine(const std::vector<Eigen::Vector3d>& f_cam,
+                         const std::vector<Eigen::Vector3d>& p_world, const std::vector<int>& inliers,
+                         const internal::CamPose& start) {
+  auto linearize = [&](const internal::CamPose& s, Eigen::Matrix<double, 6, 6>* H,
+                       Eigen::Matrix<double, 6, 1>* g) {
     H->setZero();
     g->setZero();
     double c = 0;
     Eigen::Matrix<double, 2, 6> J;
     for (int i : inliers) {
-      const Eigen::Vector2d r =
-          internal::sphereResidual(s.R_cam_world, s.t_cam_world, p_world[std::size_t(i)], f_cam[std::size_t(i)], &J);
+      const Eigen::Vector2d r = internal::sphereResidual(s.R_cam_world, s.t_cam_world,
+                                                         p_world[std::size_t(i)], f_cam[std::size_t(i)], &J);
       H->noalias() += J.transpose() * J;
       g->noalias() += J.transpose() * r;
       c += 0.5 * r.squaredNorm();
@@ -76,12 +75,13 @@ internal::CamPose refine(const std::vector<Eigen::Vector3d>& f_cam, const std::v
     s.t_cam_world += delta.tail<3>();
     return s;
   };
-  return internal::levenbergMarquardt<6>(start, 20, linearize, cost, retract);
+  return internal::levenbergMarquardt<6>(start, 2 * int(inliers.size()), 20, 1e-10, linearize, retract);
 }
 
 // The same test as OpenGV's: 1 - f·P/|P| < 1 - cos(threshold), i.e. angle(f, P) < threshold.
-std::vector<int> classify(const std::vector<Eigen::Vector3d>& f_cam, const std::vector<Eigen::Vector3d>& p_world,
-                          const internal::CamPose& s, double one_minus_cos) {
+std::vector<int> classify(const std::vector<Eigen::Vector3d>& f_cam,
+                          const std::vector<Eigen::Vector3d>& p_world, const internal::CamPose& s,
+                          double one_minus_cos) {
   std::vector<int> inliers;
   inliers.reserve(f_cam.size());
   for (std::size_t i = 0; i < f_cam.size(); ++i) {
@@ -108,7 +108,8 @@ void AbsolutePoseOptions::validate() const {
   if (max_iterations < 1) badOption("max_iterations", max_iterations, "at least 1");
 }
 
-AbsolutePose estimateAbsolutePose(const std::vector<Eigen::Vector3d>& f_cam, const std::vector<Eigen::Vector3d>& p_world,
+AbsolutePose estimateAbsolutePose(const std::vector<Eigen::Vector3d>& f_cam,
+                                  const std::vector<Eigen::Vector3d>& p_world,
                                   const AbsolutePoseOptions& options) {
   options.validate();
   if (f_cam.size() != p_world.size()) {
@@ -138,8 +139,10 @@ AbsolutePose estimateAbsolutePose(const std::vector<Eigen::Vector3d>& f_cam, con
                          : options.solver == AbsolutePoseOptions::Solver::kGao ? AbsolutePoseSacProblem::GAO
                                                                                : AbsolutePoseSacProblem::EPNP;
   const double one_minus_cos = 1.0 - std::cos(options.threshold_rad);
-  opengv::sac::Ransac<SeededAbsolutePoseProblem> ransac(options.max_iterations, one_minus_cos, options.probability);
-  ransac.sac_model_ = std::make_shared<SeededAbsolutePoseProblem>(adapter, algorithm, f_cam, p_world, options.seed);
+  opengv::sac::Ransac<SeededAbsolutePoseProblem> ransac(options.max_iterations, one_minus_cos,
+                                                        options.probability);
+  ransac.sac_model_ =
+      std::make_shared<SeededAbsolutePoseProblem>(adapter, algorithm, f_cam, p_world, options.seed);
   const bool found = ransac.computeModel(0);
   out.iterations = ransac.iterations_;
   if (!found || int(ransac.inliers_.size()) < sample_size) return out;
@@ -147,7 +150,7 @@ AbsolutePose estimateAbsolutePose(const std::vector<Eigen::Vector3d>& f_cam, con
   internal::CamPose pose;
   pose.R_cam_world = ransac.model_coefficients_.leftCols<3>().transpose();
   pose.t_cam_world = -pose.R_cam_world * ransac.model_coefficients_.col(3);
-  std::vector<int> inliers = classify(f_cam, p_world, pose, one_minus_cos);
+  std::vector<int> inliers = ransac.inliers_;  // selectWithinDistance: the same test, in index order
   for (int round = 0; options.refine && round < 3; ++round) {
     const internal::CamPose refined = refine(f_cam, p_world, inliers, pose);
     std::vector<int> reclassified = classify(f_cam, p_world, refined, one_minus_cos);

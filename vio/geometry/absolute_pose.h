@@ -55,7 +55,8 @@ struct AbsolutePose {
 /// Estimates the camera pose from correspondences f_cam[k] (unit bearing, camera frame) <->
 /// p_world[k] (point, world frame, metres). Sizes must match, bearings must be finite with |f| = 1
 /// within 1e-6 and points finite (else std::invalid_argument); options.validate() is called.
-AbsolutePose estimateAbsolutePose(const std::vector<Eigen::Vector3d>& f_cam, const std::vector<Eigen::Vector3d>& p_world,
+AbsolutePose estimateAbsolutePose(const std::vector<Eigen::Vector3d>& f_cam,
+                                  const std::vector<Eigen::Vector3d>& p_world,
                                   const AbsolutePoseOptions& options);
 
 }  // namespace palsim::vio

@@ -64,7 +64,8 @@ void refineBetas(const Mat6x10& L, const Eigen::Matrix<double, 6, 1>& rho, Vec4*
 }  // namespace
 
 std::optional<CamPose> epnpBearings(const std::vector<Eigen::Vector3d>& f_cam,
-                                    const std::vector<Eigen::Vector3d>& p_world, const std::vector<int>& indices) {
+                                    const std::vector<Eigen::Vector3d>& p_world,
+                                    const std::vector<int>& indices) {
   const int n = static_cast<int>(indices.size());
   if (n < 4) return std::nullopt;
   std::vector<Eigen::Vector3d> f, pw;  // the selected correspondences
@@ -82,7 +83,7 @@ std::optional<CamPose> epnpBearings(const std::vector<Eigen::Vector3d>& f_cam,
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   for (const Eigen::Vector3d& p : pw) scatter += (p - c0) * (p - c0).transpose();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> pca(scatter);
-  const Eigen::Vector3d lambda = pca.eigenvalues();  // ascending
+  const Eigen::Vector3d lambda = pca.eigenvalues();           // ascending
   if (!(lambda[0] > 1e-10 * lambda[2])) return std::nullopt;  // coplanar / collinear points
   std::array<Eigen::Vector3d, 4> cw;
   cw[0] = c0;
@@ -174,7 +175,8 @@ std::optional<CamPose> epnpBearings(const std::vector<Eigen::Vector3d>& f_cam,
     double side = 0;
     for (std::size_t i = 0; i < f.size(); ++i) {
       const Vec4& a = alphas[i];
-      pc[i] = a[0] * x.segment<3>(0) + a[1] * x.segment<3>(3) + a[2] * x.segment<3>(6) + a[3] * x.segment<3>(9);
+      pc[i] =
+          a[0] * x.segment<3>(0) + a[1] * x.segment<3>(3) + a[2] * x.segment<3>(6) + a[3] * x.segment<3>(9);
       side += f[i].dot(pc[i].normalized());
     }
     // The kernel fixes the points only up to a global sign: take the one that puts the points on

@@ -67,29 +67,40 @@ double sampsonErrorRad(const Eigen::Matrix3d& E_2_1, const Eigen::Vector3d& f1, 
 }
 
 double sampsonResidual(const Eigen::Matrix3d& R_2_1, const Eigen::Vector3d& t_2_1, const Eigen::Vector3d& f1,
-                       const Eigen::Vector3d& f2, Eigen::Matrix<double, 1, 5>* J) {
-  const Eigen::Vector3d a = R_2_1 * f1;                               // f1 rotated into frame 2
-  const Eigen::Vector3d n2 = t_2_1.cross(a);                          // E f1
-  const Eigen::Vector3d n1 = R_2_1.transpose() * f2.cross(t_2_1);     // Eᵀ f2
-  const double c = f2.dot(n2);
-  const double c2 = c * c;
-  const double s2 = std::max(0.0, n1.squaredNorm() - c2) + std::max(0.0, n2.squaredNorm() - c2);
+                       const Eigen::Vector3d& f2, Eigen::Matrix<double, 1, 5>* J,
+                       const Eigen::Matrix<double, 2, 3>* B_t) {
+  // With |f1| = |f2| = |t| = 1 and a = R f1: |E f1|² = |t × a|² = 1 - (t·a)², |Eᵀ f2|² = |f2 × t|² =
+  // 1 - (f2·t)², so s² = 2 - (t·a)² - (f2·t)² - 2c², c = f2 · (t × a).
+  const Eigen::Vector3d a = R_2_1 * f1;
+  const Eigen::Vector3d axf2 = a.cross(f2);
+  const double c = t_2_1.dot(axf2);  // = f2 · (t × a)
+  const double ta = t_2_1.dot(a), tf2 = t_2_1.dot(f2);
+  const double s2 = std::max(0.0, 1.0 - ta * ta - c * c) + std::max(0.0, 1.0 - tf2 * tf2 - c * c);
   if (s2 <= kTinySquared) {
     if (J) J->setZero();
     const double d = degenerateSampson(c);
     return d == 0.0 ? 0.0 : std::copysign(d, c);
   }
-  const double inv_s = 1.0 / std::sqrt(s2);
+  const double s = std::sqrt(s2);
+  const double r = c / s;
   if (J) {
-    // c(w) = f2 · (t × Exp(w) a): dc/dw = (t·a) f2ᵀ - (f2·a) tᵀ.
-    J->head<3>() = (t_2_1.dot(a) * f2 - f2.dot(a) * t_2_1).transpose() * inv_s;
-    // c = t · (a × f2), t <- t + B(t)ᵀ da: dc/da = (B(t) (a × f2))ᵀ.
-    J->tail<2>() = (tangentBasis(t_2_1) * a.cross(f2)).transpose() * inv_s;
+    // Rotation w (a <- a + w × a): dc/dw = (t·a) f2 - (f2·a) t, d(t·a)/dw = a × t.
+    const Eigen::Vector3d dc_dw = ta * f2 - f2.dot(a) * t_2_1;
+    const Eigen::Vector3d ds2_dw = -2.0 * ta * a.cross(t_2_1) - 4.0 * c * dc_dw;
+    // Translation t <- t + B(t)ᵀ da: dc/da = B (a × f2), d(t·a)/da = B a, d(t·f2)/da = B f2.
+    const Eigen::Matrix<double, 2, 3> B = B_t ? *B_t : tangentBasis(t_2_1);
+    const Eigen::Vector2d dc_da = B * axf2;
+    const Eigen::Vector2d ds2_da = -2.0 * ta * (B * a) - 2.0 * tf2 * (B * f2) - 4.0 * c * dc_da;
+    // r = c / s: dr = dc / s - c d(s²) / (2 s³).
+    const double k = c / (2.0 * s2 * s);
+    J->head<3>() = (dc_dw / s - k * ds2_dw).transpose();
+    J->tail<2>() = (dc_da / s - k * ds2_da).transpose();
   }
-  return c * inv_s;
+  return r;
 }
 
-void retractRelative(const Eigen::Matrix<double, 5, 1>& delta, Eigen::Matrix3d* R_2_1, Eigen::Vector3d* t_2_1) {
+void retractRelative(const Eigen::Matrix<double, 5, 1>& delta, Eigen::Matrix3d* R_2_1,
+                     Eigen::Vector3d* t_2_1) {
   *R_2_1 = expSO3(delta.head<3>()) * *R_2_1;
   *t_2_1 = (*t_2_1 + tangentBasis(*t_2_1).transpose() * delta.tail<2>()).normalized();
 }

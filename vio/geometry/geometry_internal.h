@@ -50,16 +50,20 @@ Eigen::Matrix3d nearestRotation(const Eigen::Matrix3d& M);
 /// tests are absolute.
 double sampsonErrorRad(const Eigen::Matrix3d& E_2_1, const Eigen::Vector3d& f1, const Eigen::Vector3d& f2);
 
-/// The signed Sampson residual r = c / s (|r| = sampsonErrorRad) and its Jacobian with respect to
-/// the 5 degrees of freedom of (R_2_1, t_2_1): a left rotation increment w (R <- Exp(w) R, columns
-/// 0..2) and a tangent increment a of the unit translation (t <- normalize(t + B(t)ᵀ a), columns
-/// 3..4, B = tangentBasis). The Jacobian holds s fixed, which is exact wherever r = 0 (the first-
-/// order information of the estimate).
+/// The signed Sampson residual r = c / s (|r| = sampsonErrorRad for unit f1, f2, t_2_1) and its
+/// exact Jacobian with respect to the 5 degrees of freedom of (R_2_1, t_2_1): a left rotation
+/// increment w (R <- Exp(w) R, columns 0..2) and a tangent increment a of the unit translation
+/// (t <- normalize(t + B(t)ᵀ a), columns 3..4, B = tangentBasis). Both c and the normalization s
+/// are differentiated, so Gauss-Newton converges to the minimum of Σ r² itself (holding s fixed
+/// would converge to a slightly different, reweighted fixed point).
+/// B_t: tangentBasis(t_2_1) if the caller has it (one per pose, not per point); computed if null.
 double sampsonResidual(const Eigen::Matrix3d& R_2_1, const Eigen::Vector3d& t_2_1, const Eigen::Vector3d& f1,
-                       const Eigen::Vector3d& f2, Eigen::Matrix<double, 1, 5>* J = nullptr);
+                       const Eigen::Vector3d& f2, Eigen::Matrix<double, 1, 5>* J = nullptr,
+                       const Eigen::Matrix<double, 2, 3>* B_t = nullptr);
 
 /// Applies the 5-dof increment of sampsonResidual's Jacobian to (R_2_1, t_2_1).
-void retractRelative(const Eigen::Matrix<double, 5, 1>& delta, Eigen::Matrix3d* R_2_1, Eigen::Vector3d* t_2_1);
+void retractRelative(const Eigen::Matrix<double, 5, 1>& delta, Eigen::Matrix3d* R_2_1,
+                     Eigen::Vector3d* t_2_1);
 
 // ---- The residual on the tangent plane of an observed bearing ---------------------------------
 //
@@ -84,21 +88,32 @@ void drawSample(SplitMix64& rng, int k, std::vector<int>* pool, std::vector<int>
 
 // ---- Levenberg-Marquardt on a small manifold state ----------------------------------------------
 
-/// Minimizes 0.5 Σ r² over a state with N degrees of freedom. `linearize(x, &H, &g)` returns the
-/// cost at x and fills H = JᵀJ, g = Jᵀr; `cost(x)` returns the cost; `retract(x, delta)` returns the
-/// state moved by delta. Stops after max_iterations, or when a step changes the cost by less than
-/// 1e-15 of itself, or when the damping exceeds 1e12 (no descent direction is left).
-template <int N, typename State, typename Linearize, typename Cost, typename Retract>
-State levenbergMarquardt(State x, int max_iterations, Linearize&& linearize, Cost&& cost, Retract&& retract) {
+/// Minimizes 0.5 Σ r² over a state with N degrees of freedom and `num_residuals` scalar residuals.
+/// `linearize(x, &H, &g)` returns the cost at x and fills H = JᵀJ, g = Jᵀr (one pass over the
+/// residuals per iteration: a step is linearized where it lands and kept only if the cost did not
+/// go up). `retract(x, delta)` returns the state moved by delta. Stops after max_iterations, or after
+/// an accepted step that is
+///  - below step_tolerance in max-norm (Gauss-Newton's next error is about its square), or
+///  - statistically negligible: δᵀHδ < 1e-2 σ̂², σ̂² = 2 cost / (num_residuals - N) the residual
+///    variance, i.e. a step of less than 10 % of the estimate's own standard deviation (what is
+///    left adds ~0.01 to a χ² of mean N). A weakly observable direction — the translation of a
+///    millimetre baseline — is otherwise crawled along for every iteration, to no statistical
+///    effect. Noise-free data has σ̂ ~ 0, so there the step tolerance decides and the solution is
+///    exact to rounding.
+/// or when a step changes the cost only by rounding (|Δcost| <= 1e-12 cost), or the damping
+/// exceeds 1e12.
+template <int N, typename State, typename Linearize, typename Retract>
+State levenbergMarquardt(State x, int num_residuals, int max_iterations, double step_tolerance,
+                         Linearize&& linearize, Retract&& retract) {
   using Mat = Eigen::Matrix<double, N, N>;
   using Vec = Eigen::Matrix<double, N, 1>;
   double lambda = 1e-6;
-  Mat H;
-  Vec g;
+  Mat H, H_new;
+  Vec g, g_new;
   double c = linearize(x, &H, &g);
   for (int it = 0; it < max_iterations && lambda < 1e12; ++it) {
-    // Marquardt's scaling by diag(H), floored so an unobservable direction (a rotation-only motion's
-    // translation) is damped instead of making the system singular.
+    // Marquardt's scaling by diag(H), floored so an unobservable direction is damped instead of
+    // making the system singular.
     Mat A = H;
     const double floor = 1e-12 * std::max(1.0, H.diagonal().maxCoeff());
     for (int i = 0; i < N; ++i) A(i, i) += lambda * std::max(H(i, i), floor);
@@ -108,15 +123,22 @@ State levenbergMarquardt(State x, int max_iterations, Linearize&& linearize, Cos
       continue;
     }
     const State x_new = retract(x, delta);
-    const double c_new = cost(x_new);
-    if (c_new < c) {
-      const bool converged = c - c_new <= 1e-15 * c;
+    const double c_new = linearize(x_new, &H_new, &g_new);
+    const bool rounding = std::abs(c - c_new) <= 1e-12 * c;
+    if (c_new <= c) {
+      const double step_sq = delta.dot(H * delta);
       x = x_new;
-      c = linearize(x, &H, &g);
+      c = c_new;
+      H = H_new;
+      g = g_new;
       lambda = std::max(1e-9, lambda * 0.1);
-      if (converged) break;
+      const double sigma_sq = num_residuals > N ? 2.0 * c / (num_residuals - N) : 0.0;
+      if (rounding || delta.cwiseAbs().maxCoeff() < step_tolerance || step_sq < 1e-2 * sigma_sq) break;
     } else {
-      lambda *= 10;
+      if (rounding) break;
+      // With Marquardt's scaling a damping below ~1e-2 barely shortens the step: jump there at once
+      // instead of wasting a pass per decade.
+      lambda = std::max(10 * lambda, 1e-2);
     }
   }
   return x;
@@ -139,7 +161,8 @@ struct CamPose {
 /// Returns nullopt for coplanar (or collinear) world points — the planar variant of EPnP is not
 /// implemented — or when no candidate is finite.
 std::optional<CamPose> epnpBearings(const std::vector<Eigen::Vector3d>& f_cam,
-                                    const std::vector<Eigen::Vector3d>& p_world, const std::vector<int>& indices);
+                                    const std::vector<Eigen::Vector3d>& p_world,
+                                    const std::vector<int>& indices);
 
 /// Checks that every vector of `v` is finite with |v| within 1e-6 of 1; throws std::invalid_argument
 /// naming `function`, `name` and the first bad index otherwise.

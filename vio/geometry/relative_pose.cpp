@@ -1,18 +1,18 @@
 #include "vio/geometry/relative_pose.h"
 
-#include <opengv/relative_pose/CentralRelativeAdapter.hpp>
-#include <opengv/relative_pose/methods.hpp>
-#include <opengv/sac/Ransac.hpp>
-#include <opengv/sac_problems/relative_pose/CentralRelativePoseSacProblem.hpp>
-
 #include <Eigen/SVD>
 #include <array>
 #include <limits>
 #include <memory>
+#include <opengv/relative_pose/CentralRelativeAdapter.hpp>
+#include <opengv/relative_pose/methods.hpp>
+#include <opengv/sac/Ransac.hpp>
+#include <opengv/sac_problems/relative_pose/CentralRelativePoseSacProblem.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
+#include "vio/geometry/bearing.h"
 #include "vio/geometry/geometry_internal.h"
 
 namespace palsim::vio {
@@ -57,15 +57,18 @@ bool decomposeEssential(const Eigen::Matrix3d& E_2_1, Eigen::Matrix3d* R_2_1, Ei
 //    a 2x2 matrix that is singular at zero parallax (NaN: every point rejected) and, with a baseline
 //    near the noise level, puts half the true inliers behind a camera (distance ~ 2: rejected). The
 //    front end runs on such baselines every frame; the epipolar distance needs no depth;
-//  - the choice among the minimal solver's solutions: by the Sampson distance on the hypothesis'
-//    extra point(s) (OpenGV: by the triangulation score above on 3 extra points), and complex
-//    solutions of Stewenius' solver are dropped (OpenGV keeps their real parts).
+//  - the choice among the minimal solver's solutions: by their Sampson distances on the whole sample,
+//    i.e. on the point(s) beyond the solver's (OpenGV: by the triangulation score above, on 3 extra
+//    points); complex solutions of Stewenius' solver are dropped (OpenGV keeps their real parts).
 // The model stays in OpenGV's convention ([R12 | t12], see toOpenGv).
 class SeededRelativePoseProblem final : public CentralRelativePoseSacProblem {
  public:
   SeededRelativePoseProblem(adapter_t& adapter, algorithm_t algorithm, const std::vector<Eigen::Vector3d>& f1,
                             const std::vector<Eigen::Vector3d>& f2, std::uint64_t seed)
-      : CentralRelativePoseSacProblem(adapter, algorithm, /*randomSeed=*/false), f1_(f1), f2_(f2), rng_(seed) {}
+      : CentralRelativePoseSacProblem(adapter, algorithm, /*randomSeed=*/false),
+        f1_(f1),
+        f2_(f2),
+        rng_(seed) {}
 
   // Five-point: 5 for the solver + 1 to choose among its solutions (a wrong solution misses the
   // sixth point's epipolar plane; if the sixth is an outlier the sample is lost anyway). Eight-point:
@@ -82,7 +85,8 @@ class SeededRelativePoseProblem final : public CentralRelativePoseSacProblem {
     std::vector<Eigen::Matrix3d> E12s;
     switch (_algorithm) {
       case STEWENIUS:
-        for (const opengv::complexEssential_t& E : opengv::relative_pose::fivept_stewenius(_adapter, solver_indices)) {
+        for (const opengv::complexEssential_t& E :
+             opengv::relative_pose::fivept_stewenius(_adapter, solver_indices)) {
           if (E.imag().cwiseAbs().maxCoeff() > 1e-3 * E.real().cwiseAbs().maxCoeff()) continue;
           E12s.push_back(E.real());
         }
@@ -97,13 +101,14 @@ class SeededRelativePoseProblem final : public CentralRelativePoseSacProblem {
       default:
         return false;
     }
+    // Score every solution on the whole sample with the Sampson distance of its E (scaled to
+    // |E|_F = sqrt(2), as [t]x R with |t| = 1), and decompose only the winner.
     double best_score = std::numeric_limits<double>::infinity();
-    bool found = false;
+    const Eigen::Matrix3d* best = nullptr;
     for (const Eigen::Matrix3d& E12 : E12s) {
-      Eigen::Matrix3d R_2_1;
-      Eigen::Vector3d t_2_1;
-      if (!decomposeEssential(E12.transpose(), &R_2_1, &t_2_1)) continue;
-      const Eigen::Matrix3d E_2_1 = internal::skew(t_2_1) * R_2_1;
+      const double norm = E12.norm();
+      if (!E12.allFinite() || !(norm > 0)) continue;
+      const Eigen::Matrix3d E_2_1 = (std::sqrt(2.0) / norm) * E12.transpose();
       double score = 0;
       for (int i : indices) {
         const double d = internal::sampsonErrorRad(E_2_1, f1_[std::size_t(i)], f2_[std::size_t(i)]);
@@ -111,11 +116,14 @@ class SeededRelativePoseProblem final : public CentralRelativePoseSacProblem {
       }
       if (score < best_score) {
         best_score = score;
-        out_model = toOpenGv(R_2_1, t_2_1);
-        found = true;
+        best = &E12;
       }
     }
-    return found;
+    Eigen::Matrix3d R_2_1;
+    Eigen::Vector3d t_2_1;
+    if (!best || !decomposeEssential(best->transpose(), &R_2_1, &t_2_1)) return false;
+    out_model = toOpenGv(R_2_1, t_2_1);
+    return true;
   }
 
   void getSelectedDistancesToModel(const model_t& model, const std::vector<int>& indices,
@@ -124,7 +132,8 @@ class SeededRelativePoseProblem final : public CentralRelativePoseSacProblem {
     Eigen::Vector3d t_2_1;
     fromOpenGv(model, &R_2_1, &t_2_1);
     const Eigen::Matrix3d E_2_1 = internal::skew(t_2_1.normalized()) * R_2_1;
-    for (int i : indices) scores.push_back(internal::sampsonErrorRad(E_2_1, f1_[std::size_t(i)], f2_[std::size_t(i)]));
+    for (int i : indices)
+      scores.push_back(internal::sampsonErrorRad(E_2_1, f1_[std::size_t(i)], f2_[std::size_t(i)]));
   }
 
  private:
@@ -139,23 +148,20 @@ struct RelativeState {
 };
 
 // Levenberg-Marquardt on SO(3) x S² minimizing 0.5 Σ r² (signed Sampson residuals) over `inliers`.
+// Step tolerance 1e-10 rad: the next Gauss-Newton error would be ~1e-20, far below anything noise
+// leaves; at most 10 iterations (noisy data with a real baseline converges in 3-4).
 RelativeState refine(const std::vector<Eigen::Vector3d>& f1, const std::vector<Eigen::Vector3d>& f2,
                      const std::vector<int>& inliers, RelativeState x) {
-  auto cost = [&](const RelativeState& s) {
-    double c = 0;
-    for (int i : inliers) {
-      const double r = internal::sampsonResidual(s.R_2_1, s.t_2_1, f1[std::size_t(i)], f2[std::size_t(i)]);
-      c += 0.5 * r * r;
-    }
-    return c;
-  };
-  auto linearize = [&](const RelativeState& s, Eigen::Matrix<double, 5, 5>* H, Eigen::Matrix<double, 5, 1>* g) {
+  auto linearize = [&](const RelativeState& s, Eigen::Matrix<double, 5, 5>* H,
+                       Eigen::Matrix<double, 5, 1>* g) {
     H->setZero();
     g->setZero();
     double c = 0;
+    const Eigen::Matrix<double, 2, 3> B_t = tangentBasis(s.t_2_1);
     Eigen::Matrix<double, 1, 5> J;
     for (int i : inliers) {
-      const double r = internal::sampsonResidual(s.R_2_1, s.t_2_1, f1[std::size_t(i)], f2[std::size_t(i)], &J);
+      const double r =
+          internal::sampsonResidual(s.R_2_1, s.t_2_1, f1[std::size_t(i)], f2[std::size_t(i)], &J, &B_t);
       H->noalias() += J.transpose() * J;
       *g += J.transpose() * r;
       c += 0.5 * r * r;
@@ -166,7 +172,7 @@ RelativeState refine(const std::vector<Eigen::Vector3d>& f1, const std::vector<E
     internal::retractRelative(delta, &s.R_2_1, &s.t_2_1);
     return s;
   };
-  return internal::levenbergMarquardt<5>(x, 10, linearize, cost, retract);
+  return internal::levenbergMarquardt<5>(x, int(inliers.size()), 10, 1e-10, linearize, retract);
 }
 
 std::vector<int> classify(const std::vector<Eigen::Vector3d>& f1, const std::vector<Eigen::Vector3d>& f2,
@@ -179,20 +185,27 @@ std::vector<int> classify(const std::vector<Eigen::Vector3d>& f1, const std::vec
   return inliers;
 }
 
-// Is the midpoint of the two rays in front of both cameras? Ray 1: l1 f1 from the origin of frame 1;
-// ray 2: c2 + l2 g with c2 = -Rᵀ t (camera 2's centre in frame 1) and g = Rᵀ f2. The normal
-// equations of min |l1 f1 - c2 - l2 g|² give det·l1 = f1·c2 - m g·c2, det·l2 = m f1·c2 - g·c2 with
-// m = f1·g and det = 1 - m² >= 0. Working with det·X (same signs, no division) keeps parallel rays
-// finite: they give X = 0 and count as not in front.
-bool inFront(const Eigen::Matrix3d& R_2_1, const Eigen::Vector3d& t_2_1, const Eigen::Vector3d& f1,
-             const Eigen::Vector3d& f2) {
+// Cheirality of one inlier for (R, t) and (R, -t) at once. The midpoint of the two rays — ray 1:
+// l1 f1 from the origin of frame 1; ray 2: c2 + l2 g with c2 = -Rᵀ t (camera 2's centre in frame 1)
+// and g = Rᵀ f2 — from the normal equations of min |l1 f1 - c2 - l2 g|²: det·l1 = f1·c2 - m g·c2,
+// det·l2 = m f1·c2 - g·c2, m = f1·g, det = 1 - m² >= 0. Working with det·X (same signs, no division)
+// keeps parallel rays finite: they give X = 0 and count as in front of neither. det·X is linear in
+// t, so flipping t flips X and both dot products: (R, -t) has the point in front iff both are < 0.
+struct FrontCounts {
+  int plus_t = 0, minus_t = 0;
+};
+void countInFront(const Eigen::Matrix3d& R_2_1, const Eigen::Vector3d& t_2_1, const Eigen::Vector3d& f1,
+                  const Eigen::Vector3d& f2, FrontCounts* counts) {
   const Eigen::Vector3d g = R_2_1.transpose() * f2;
   const Eigen::Vector3d c2 = -(R_2_1.transpose() * t_2_1);
   const double m = f1.dot(g);
   const double det = std::max(0.0, 1.0 - m * m);
   const double f1c2 = f1.dot(c2), gc2 = g.dot(c2);
   const Eigen::Vector3d detX_1 = 0.5 * ((f1c2 - m * gc2) * f1 + det * c2 + (m * f1c2 - gc2) * g);
-  return f1.dot(detX_1) > 0 && f2.dot(R_2_1 * detX_1 + det * t_2_1) > 0;
+  const double depth1 = f1.dot(detX_1);                        // f1 · X_1
+  const double depth2 = f2.dot(R_2_1 * detX_1 + det * t_2_1);  // f2 · (R X_1 + t)
+  counts->plus_t += depth1 > 0 && depth2 > 0;
+  counts->minus_t += depth1 < 0 && depth2 < 0;
 }
 
 [[noreturn]] void badOption(const char* field, double value, const char* expected) {
@@ -217,13 +230,14 @@ double epipolarErrorRad(const Eigen::Matrix3d& R_2_1, const Eigen::Vector3d& t_2
   return internal::sampsonErrorRad(internal::skew(t_2_1) * R_2_1, f1, f2);
 }
 
-RelativePose estimateRelativePose(const std::vector<Eigen::Vector3d>& f1, const std::vector<Eigen::Vector3d>& f2,
+RelativePose estimateRelativePose(const std::vector<Eigen::Vector3d>& f1,
+                                  const std::vector<Eigen::Vector3d>& f2,
                                   const RelativePoseOptions& options) {
   options.validate();
   if (f1.size() != f2.size()) {
     std::ostringstream msg;
-    msg << "estimateRelativePose: f1 and f2 must have the same size (f1: " << f1.size() << ", f2: " << f2.size()
-        << " bearings)";
+    msg << "estimateRelativePose: f1 and f2 must have the same size (f1: " << f1.size()
+        << ", f2: " << f2.size() << " bearings)";
     throw std::invalid_argument(msg.str());
   }
   internal::requireUnitBearings("estimateRelativePose", "f1", f1);
@@ -237,9 +251,10 @@ RelativePose estimateRelativePose(const std::vector<Eigen::Vector3d>& f1, const 
   // OpenGV's adapter holds references to its own (aligned-allocator) vector type: copy once.
   const opengv::bearingVectors_t b1(f1.begin(), f1.end()), b2(f2.begin(), f2.end());
   opengv::relative_pose::CentralRelativeAdapter adapter(b1, b2);
-  const auto algorithm = options.solver == RelativePoseOptions::Solver::kStewenius ? CentralRelativePoseSacProblem::STEWENIUS
-                         : options.solver == RelativePoseOptions::Solver::kNister  ? CentralRelativePoseSacProblem::NISTER
-                                                                                   : CentralRelativePoseSacProblem::EIGHTPT;
+  const auto algorithm =
+      options.solver == RelativePoseOptions::Solver::kStewenius ? CentralRelativePoseSacProblem::STEWENIUS
+      : options.solver == RelativePoseOptions::Solver::kNister  ? CentralRelativePoseSacProblem::NISTER
+                                                                : CentralRelativePoseSacProblem::EIGHTPT;
   opengv::sac::Ransac<SeededRelativePoseProblem> ransac(options.max_iterations, options.threshold_rad,
                                                         options.probability);
   ransac.sac_model_ = std::make_shared<SeededRelativePoseProblem>(adapter, algorithm, f1, f2, options.seed);
@@ -252,7 +267,7 @@ RelativePose estimateRelativePose(const std::vector<Eigen::Vector3d>& f1, const 
   RelativeState state;
   fromOpenGv(ransac.model_coefficients_, &state.R_2_1, &state.t_2_1);
   state.t_2_1.normalize();
-  std::vector<int> inliers = classify(f1, f2, state, options.threshold_rad);
+  std::vector<int> inliers = ransac.inliers_;  // selectWithinDistance: the same test, in index order
   for (int round = 0; round < 3; ++round) {
     const RelativeState refined = refine(f1, f2, inliers, state);
     std::vector<int> reclassified = classify(f1, f2, refined, options.threshold_rad);
@@ -266,25 +281,29 @@ RelativePose estimateRelativePose(const std::vector<Eigen::Vector3d>& f1, const 
 
   // Cheirality among the four decompositions of E = [t]x R: (R, ±t) and the twisted pair
   // (R_t(pi) R, ±t) with R_t(pi) = 2 t tᵀ - I, counted on the inliers only.
-  const Eigen::Matrix3d R_twisted = (2.0 * state.t_2_1 * state.t_2_1.transpose() - Eigen::Matrix3d::Identity()) * state.R_2_1;
+  const Eigen::Matrix3d R_twisted =
+      (2.0 * state.t_2_1 * state.t_2_1.transpose() - Eigen::Matrix3d::Identity()) * state.R_2_1;
   const std::array<RelativeState, 4> candidates{{{state.R_2_1, state.t_2_1},
                                                  {state.R_2_1, -state.t_2_1},
                                                  {R_twisted, state.t_2_1},
                                                  {R_twisted, -state.t_2_1}}};
   int best = -1, best_count = -1;
   double best_agreement = -std::numeric_limits<double>::infinity();
-  for (int c = 0; c < 4; ++c) {
-    const RelativeState& s = candidates[std::size_t(c)];
-    int count = 0;
+  for (int r = 0; r < 2; ++r) {
+    const Eigen::Matrix3d& R = candidates[std::size_t(2 * r)].R_2_1;
+    FrontCounts counts;
     double agreement = 0;  // Σ f2·(R f1): the cheirality of points at infinity, for ties
     for (int i : inliers) {
-      count += inFront(s.R_2_1, s.t_2_1, f1[std::size_t(i)], f2[std::size_t(i)]) ? 1 : 0;
-      agreement += f2[std::size_t(i)].dot(s.R_2_1 * f1[std::size_t(i)]);
+      countInFront(R, state.t_2_1, f1[std::size_t(i)], f2[std::size_t(i)], &counts);
+      agreement += f2[std::size_t(i)].dot(R * f1[std::size_t(i)]);
     }
-    if (count > best_count || (count == best_count && agreement > best_agreement)) {
-      best = c;
-      best_count = count;
-      best_agreement = agreement;
+    for (int sign = 0; sign < 2; ++sign) {
+      const int count = sign == 0 ? counts.plus_t : counts.minus_t;
+      if (count > best_count || (count == best_count && agreement > best_agreement)) {
+        best = 2 * r + sign;
+        best_count = count;
+        best_agreement = agreement;
+      }
     }
   }
 

@@ -74,8 +74,8 @@ struct RelativePose {
 /// E, the one with most inliers in front of both cameras, each inlier triangulated in frame 1 by the
 /// midpoint of the two rays and tested with dot products (ties, e.g. a noise-free pure rotation with
 /// no parallax at all, go to the candidate with the largest Σ f2·(R f1)).
-RelativePose estimateRelativePose(const std::vector<Eigen::Vector3d>& f1, const std::vector<Eigen::Vector3d>& f2,
-                                  const RelativePoseOptions& options);
+RelativePose estimateRelativePose(const std::vector<Eigen::Vector3d>& f1,
+                                  const std::vector<Eigen::Vector3d>& f2, const RelativePoseOptions& options);
 
 /// The inlier distance used by estimateRelativePose (the Sampson angular error d documented at
 /// RelativePoseOptions::threshold_rad), in radians. t_2_1 must have unit norm. A pair at the

@@ -21,7 +21,8 @@ double sphereCost(const std::vector<TriangulationView>& views, const Eigen::Vect
 
 }  // namespace
 
-std::optional<Eigen::Vector3d> triangulate(const std::vector<TriangulationView>& views, double min_parallax_rad) {
+std::optional<Eigen::Vector3d> triangulate(const std::vector<TriangulationView>& views,
+                                           double min_parallax_rad) {
   if (views.size() < 2) {
     std::ostringstream msg;
     msg << "triangulate: expected at least 2 views, got " << views.size();
@@ -38,7 +39,8 @@ std::optional<Eigen::Vector3d> triangulate(const std::vector<TriangulationView>&
   for (std::size_t k = 0; k < views.size(); ++k) d_world[k] = views[k].R_cam_world.transpose() * views[k].f;
   double max_parallax = 0;
   for (std::size_t k = 0; k < views.size(); ++k)
-    for (std::size_t l = k + 1; l < views.size(); ++l) max_parallax = std::max(max_parallax, angleRad(d_world[k], d_world[l]));
+    for (std::size_t l = k + 1; l < views.size(); ++l)
+      max_parallax = std::max(max_parallax, angleRad(d_world[k], d_world[l]));
   if (!(max_parallax >= min_parallax_rad) || max_parallax == 0) return std::nullopt;
 
   // Linear rows B_k (R_k X + t_k) = 0 with X = c0 + Y, c0 = the first camera centre, so the
@@ -65,7 +67,8 @@ std::optional<Eigen::Vector3d> triangulate(const std::vector<TriangulationView>&
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     Eigen::Matrix<double, 2, 3> J;
     for (const TriangulationView& v : views) {
-      const Eigen::Vector2d r = internal::sphereResidual(v.R_cam_world, v.t_cam_world, X_world, v.f, nullptr, &J);
+      const Eigen::Vector2d r =
+          internal::sphereResidual(v.R_cam_world, v.t_cam_world, X_world, v.f, nullptr, &J);
       H.noalias() += J.transpose() * J;
       g.noalias() += J.transpose() * r;
     }
