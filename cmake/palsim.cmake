@@ -24,7 +24,8 @@ function(palsim_add_test name)
   target_link_libraries(${name} PRIVATE palsim_build_flags ${ARG_DEPS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     PALSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    PALSIM_TESTDATA_DIR="${PROJECT_SOURCE_DIR}/../shared/testdata")
+    PALSIM_TESTDATA_DIR="${PROJECT_SOURCE_DIR}/../shared/testdata"
+    PALSIM_TEST_CACHE_DIR="${CMAKE_BINARY_DIR}/test_cache")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "PALSIM_BIN=${CMAKE_BINARY_DIR}/bin/palsim")
 endfunction()

@@ -77,3 +77,6 @@ endif()
 palsim_add_test(eval_tests SOURCES eval/track_truth_test.cpp
                 DEPS palsim_eval palsim_render palsim_scenes palsim_sequence palsim_io palsim_trajectories
                      opencv_core opencv_imgcodecs)
+# `palsim vio track` through the real binary: scored line, re-scoring its own file, overlays, band, errors.
+palsim_add_test(vio_cli_tests SOURCES cli/vio_cli_test.cpp)
+add_dependencies(vio_cli_tests palsim)

@@ -40,21 +40,7 @@ struct TrackCliOptions {
   std::string score_file;  // score this track file instead of running the front end
   std::string scored_out;  // per-observation truth
   std::string detector = "shi_tomasi";
-  int max_features = 200;
-  double min_separation_deg = 6;
-  int window = 21;
-  int levels = 3;
-  double fb_px = 1.0;
-  double ransac_deg = 0.08;
-  std::vector<int> ransac_window = {3, 8, 16};
-  int ref_half = 8;
-  double ref_zncc = 0.9;
-  double ref_corr_px = 1.0;
-  double ref_step = 0.005;
-  double quality = 0.01;
-  double min_eigen = 0;
-  int detect_level = 1;
-  bool equalize = false;
+  vio::TrackerOptions tracker;  // every other front-end option binds here (defaults from the struct)
   bool no_imu = false;
   bool quiet = false;
   int threads = -1;
@@ -75,27 +61,11 @@ std::pair<double, double> parseRange(const std::string& text, const std::string&
 }
 
 vio::TrackerOptions trackerOptions(const TrackCliOptions& o) {
-  vio::TrackerOptions t;
-  t.max_features = o.max_features;
-  t.min_separation_deg = o.min_separation_deg;
+  vio::TrackerOptions t = o.tracker;
   if (o.detector == "shi_tomasi") t.detector = vio::TrackerOptions::Detector::kShiTomasi;
   else if (o.detector == "fast") t.detector = vio::TrackerOptions::Detector::kFast;
   else throw InputError("--detector '" + o.detector + "': expected shi_tomasi or fast");
-  t.klt_window_px = o.window;
-  t.klt_levels = o.levels;
-  t.fb_max_px = o.fb_px;
-  t.ransac_threshold_deg = o.ransac_deg;
-  t.ransac_window_frames.clear();
-  for (int w : o.ransac_window)
-    if (w != 0) t.ransac_window_frames.push_back(w);
-  t.ref_patch_half_px = o.ref_half;
-  t.ref_min_zncc = o.ref_zncc;
-  t.ref_max_correction_px = o.ref_corr_px;
-  t.ref_step_px = o.ref_step;
-  t.quality_level = o.quality;
-  t.min_eigenvalue = o.min_eigen;
-  t.detect_level = o.detect_level;
-  t.equalize = o.equalize;
+  std::erase(t.ransac_window_frames, 0);
   t.predict_with_gyro = !o.no_imu;
   if (!o.band.empty()) t.band_deg = parseRange(o.band, "--band");
   try {
@@ -242,7 +212,7 @@ void runTrack(const TrackCliOptions& o) {
                 frames.size(), cam.width(), cam.height(),
                 so.tracker.band_deg ? so.tracker.band_deg->first : cam.thetaMinRad() * 180 / M_PI,
                 so.tracker.band_deg ? so.tracker.band_deg->second : cam.thetaMaxRad() * 180 / M_PI, o.detector.c_str(),
-                o.window, o.window, o.levels, (!o.no_imu && !seq.imu.empty()) ? "on" : "off");
+                so.tracker.klt_window_px, so.tracker.klt_window_px, so.tracker.klt_levels, (!o.no_imu && !seq.imu.empty()) ? "on" : "off");
     printStageTable(stageStats(frames));
     double lk = 0, lr = 0, rj = 0, rw = 0, nn = 0;
     for (const vio::TrackedFrame& f : frames) {
@@ -301,7 +271,7 @@ void runBenchFrontend(const BenchCliOptions& b) {
   std::vector<cv::Mat> images;
   for (std::size_t k = 0; k < n; ++k) images.push_back(vio::readFrontendImage(seq.images[k].path, cam.width(), cam.height()));
   TrackCliOptions to;
-  to.max_features = b.max_features;
+  to.tracker.max_features = b.max_features;
   to.detector = b.detector;
   vio::Tracker tracker(cam, trackerOptions(to), vio::CameraImuLink{seq.T_body_cam.topLeftCorner<3, 3>(), seq.td_s});
   std::vector<vio::TrackedFrame> frames;
@@ -346,21 +316,24 @@ void addVioCommands(CLI::App& app) {
   t->add_option("--scored", o->scored_out, "Write every observation with its true pixel, error and truth status (csv)");
   t->add_option("--score", o->score_file, "Score this track file (anyone's front end) instead of running ours");
   t->add_option("--detector", o->detector, "shi_tomasi or fast")->capture_default_str();
-  t->add_option("--max-features", o->max_features, "Features per frame")->capture_default_str();
-  t->add_option("--min-sep-deg", o->min_separation_deg, "Angular separation of features [deg]")->capture_default_str();
-  t->add_option("--window", o->window, "KLT window [px], odd")->capture_default_str();
-  t->add_option("--levels", o->levels, "KLT pyramid levels")->capture_default_str();
-  t->add_option("--fb-px", o->fb_px, "Forward-backward threshold [px]")->capture_default_str();
-  t->add_option("--ransac-deg", o->ransac_deg, "RANSAC threshold: bearing to epipolar plane [deg]")->capture_default_str();
-  t->add_option("--ransac-window", o->ransac_window, "RANSAC also against the frames this many back (e.g. 4,12; 0: none)")->delimiter(',')->capture_default_str();
-  t->add_option("--ref-half", o->ref_half, "Reference-patch refinement: half size [px] (0: off)")->capture_default_str();
-  t->add_option("--ref-zncc", o->ref_zncc, "Reference patch: minimum normalised correlation")->capture_default_str();
-  t->add_option("--ref-max-px", o->ref_corr_px, "Reference patch: largest correction of KLT [px]")->capture_default_str();
-  t->add_option("--ref-step", o->ref_step, "Reference patch: stop when an update is below this [px]")->capture_default_str();
-  t->add_option("--detect-level", o->detect_level, "Pyramid level corners are scored on")->capture_default_str();
-  t->add_option("--quality", o->quality, "Shi-Tomasi: scores >= this times the frame's best")->capture_default_str();
-  t->add_option("--min-eigen", o->min_eigen, "Shi-Tomasi: absolute floor of the corner score")->capture_default_str();
-  t->add_flag("--equalize", o->equalize, "CLAHE before tracking");
+  t->add_option("--max-features", o->tracker.max_features, "Features per frame")->capture_default_str();
+  t->add_option("--min-sep-deg", o->tracker.min_separation_deg, "Angular separation of features [deg]")->capture_default_str();
+  t->add_option("--window", o->tracker.klt_window_px, "KLT window [px], odd")->capture_default_str();
+  t->add_option("--levels", o->tracker.klt_levels, "KLT pyramid levels")->capture_default_str();
+  t->add_option("--fb-px", o->tracker.fb_max_px, "Forward-backward threshold [px]")->capture_default_str();
+  t->add_option("--ransac-deg", o->tracker.ransac_threshold_deg, "RANSAC threshold: bearing to epipolar plane [deg]")->capture_default_str();
+  t->add_option("--ransac-window", o->tracker.ransac_window_frames, "RANSAC also against the frames this many back (e.g. 4,12; 0: none)")->delimiter(',')->capture_default_str();
+  t->add_option("--ref-half", o->tracker.ref_patch_half_px, "Reference-patch refinement: half size [px] (0: off)")->capture_default_str();
+  t->add_option("--ref-zncc", o->tracker.ref_min_zncc, "Reference patch: minimum normalised correlation")->capture_default_str();
+  t->add_option("--ref-max-px", o->tracker.ref_max_correction_px, "Reference patch: largest correction of KLT [px]")->capture_default_str();
+  t->add_option("--ref-step", o->tracker.ref_step_px, "Reference patch: stop when an update is below this [px]")->capture_default_str();
+  t->add_option("--detect-level", o->tracker.detect_level, "Pyramid level corners are scored on")->capture_default_str();
+  t->add_option("--detect-min-missing", o->tracker.detect_min_missing, "Detect when at least this many features are missing")->capture_default_str();
+  t->add_option("--quality", o->tracker.quality_level, "Shi-Tomasi: scores >= this times the frame's best")->capture_default_str();
+  t->add_option("--edge-margin", o->tracker.edge_margin_px, "Distance of features from the band's edge [px] (-1: auto)")->capture_default_str();
+  t->add_option("--tile", o->tracker.tile_px, "Detection tile [px]")->capture_default_str();
+  t->add_option("--min-eigen", o->tracker.min_eigenvalue, "Shi-Tomasi: absolute floor of the corner score")->capture_default_str();
+  t->add_flag("--equalize", o->tracker.equalize, "CLAHE before tracking");
   t->add_flag("--no-imu", o->no_imu, "Do not seed KLT with the gyro rotation");
   t->add_option("--threads", o->threads, "OpenCV threads (default: all cores)");
   t->add_flag("--quiet,-q", o->quiet, "No progress bar");

@@ -109,9 +109,9 @@ TEST(PalCalibration, ProjectionIsExactToThePolynomial) {
 // machine precision, so the only error is the rounding of the coefficients: relative 5e-10 on a
 // radius of <= 250 px, i.e. < 1e-6 px.
 TEST(PalCalibration, HalfResolutionFileIsTheSameLens) {
-  const camera::Camera full = io::readCalibration(std::string(PALSIM_SOURCE_DIR) + "/config/calib/pal_camodocal.yaml").camera;
-  const camera::Camera half =
-      io::readCalibration(std::string(PALSIM_SOURCE_DIR) + "/config/calib/pal_640x480_camodocal.yaml").camera;
+  const palsim::camera::Camera full = palsim::io::readCalibration(std::string(PALSIM_SOURCE_DIR) + "/config/calib/pal_camodocal.yaml").camera;
+  const palsim::camera::Camera half =
+      palsim::io::readCalibration(std::string(PALSIM_SOURCE_DIR) + "/config/calib/pal_640x480_camodocal.yaml").camera;
   EXPECT_EQ(half.width(), 640);
   EXPECT_EQ(half.height(), 480);
   EXPECT_NEAR(half.thetaMinRad(), full.thetaMinRad(), 1e-6);
@@ -121,8 +121,9 @@ TEST(PalCalibration, HalfResolutionFileIsTheSameLens) {
     const double theta = (40 + 75.0 * i / 399) * M_PI / 180, phi = 0.37 * i;
     const Eigen::Vector3d ray(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
     Eigen::Vector2d p_full, p_half;
-    ASSERT_TRUE(full.project(ray, &p_full));
-    ASSERT_TRUE(half.project(ray, &p_half));
+    // The outer rim leaves the image at the top and bottom: the pixel is written anyway (model domain).
+    EXPECT_EQ(full.project(ray, &p_full), half.project(ray, &p_half)) << "theta " << theta << " phi " << phi;
+    ASSERT_TRUE(p_full.allFinite() && p_half.allFinite());
     worst = std::max(worst, (p_half - ((p_full.array() + 0.5) * 0.5 - 0.5).matrix()).norm());
   }
   EXPECT_LT(worst, 1e-6);

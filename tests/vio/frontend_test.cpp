@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -40,13 +41,15 @@ class FrontendOnSequence : public ::testing::Test {
     std::string text = kConfig;
     text.replace(text.find("PALSIM_SOURCE"), 13, PALSIM_SOURCE_DIR);
     std::ofstream(root_ / "seq.yaml") << text;
-    const sequence::SequenceConfig config =
-        sequence::loadSequenceConfig((root_ / "seq.yaml").string(), PALSIM_SOURCE_DIR, {});
-    sequence::GenerateOptions g;
-    g.out_dir = (root_ / "seq").string();
-    g.data_dir = PALSIM_SOURCE_DIR;
-    sequence::generateSequence(config, g);
-    seq_ = io::readEurocSequence((root_ / "seq").string());
+    const fs::path seq = palsim::testing::cachedSequence("frontend_test_v1", [&](const fs::path& out) {
+      const sequence::SequenceConfig config =
+          sequence::loadSequenceConfig((root_ / "seq.yaml").string(), PALSIM_SOURCE_DIR, {});
+      sequence::GenerateOptions g;
+      g.out_dir = out.string();
+      g.data_dir = PALSIM_SOURCE_DIR;
+      sequence::generateSequence(config, g);
+    });
+    seq_ = io::readEurocSequence(seq.string());
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
   static fs::path root_;
@@ -75,9 +78,12 @@ TEST_F(FrontendOnSequence, DetectsInTheBandWithAngularSeparation) {
       neg += a.bearing.z() < 0;
       ++total;
       // A new feature keeps the separation angle to every other feature of its frame.
-      if (a.age == 1)
-        for (std::size_t j = 0; j < f.features.size(); ++j)
-          if (j != i) EXPECT_LE(a.bearing.dot(f.features[j].bearing), cos_sep + 1e-12) << "feature " << a.id;
+      if (a.age == 1) {
+        for (std::size_t j = 0; j < f.features.size(); ++j) {
+          if (j == i) continue;
+          EXPECT_LE(a.bearing.dot(f.features[j].bearing), cos_sep + 1e-12) << "feature " << a.id;
+        }
+      }
     }
   }
   // The room is textured all round: the front end fills the band and the negative plane holds its
@@ -127,18 +133,23 @@ TEST_F(FrontendOnSequence, GyroPredictionKeepsTracksAtFastYaw) {
   auto survival = [&](bool gyro) {
     o.use_imu = gyro;
     const vio::SequenceFrontendResult r = vio::runFrontend(seq_, o);
-    double carried = 0, before = 0;
+    double lost = 0, before = 0;
     for (std::size_t k = 1; k < r.frames.size(); ++k) {
-      carried += r.frames[k].num_tracked;
+      lost += r.frames[k].lost_klt;
       before += double(r.frames[k - 1].features.size());
-      if (gyro) EXPECT_TRUE(r.frames[k].predicted) << "frame " << k;
+      if (gyro) {
+        EXPECT_TRUE(r.frames[k].predicted) << "frame " << k;
+      }
     }
-    return carried / before;
+    return lost / before;
   };
   const double with = survival(true), without = survival(false);
-  std::printf("share of tracks carried to the next frame: %.3f with the gyro, %.3f without\n", with, without);
-  EXPECT_GT(with, 0.85);
-  EXPECT_GT(with, without + 0.1);
+  std::printf("share of tracks KLT loses from one frame to the next: %.3f with the gyro seed, %.3f without\n", with,
+              without);
+  // Without the seed most tracks that turn farther than the window reaches are lost; with it KLT
+  // only loses what leaves the band or fails the forward-backward check.
+  EXPECT_LT(with, 0.05);
+  EXPECT_GT(without, 4 * with);
 }
 
 TEST_F(FrontendOnSequence, BadImagesNameTheFileAndWhatWasExpected) {

@@ -52,6 +52,7 @@ Eigen::Vector3d interpolateGyro(const io::ImuSample& a, const io::ImuSample& b, 
 
 void TrackerOptions::validate() const {
   if (max_features < 1) badOption("max_features", "expected >= 1, got " + std::to_string(max_features));
+  if (detect_min_missing < 1) badOption("detect_min_missing", "expected >= 1");
   if (!(min_separation_deg >= 0 && min_separation_deg < 90))
     badOption("min_separation_deg", "expected an angle in [0, 90) degrees");
   if (band_deg) {
@@ -333,7 +334,8 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
 
   // --- detection where features are missing -----------------------------------------------------
   t0 = std::chrono::steady_clock::now();
-  if (int(survivors.size()) < options_.max_features) detect(image, pyramid, &survivors, &out.features);
+  if (options_.max_features - int(survivors.size()) >= std::min(options_.detect_min_missing, options_.max_features))
+    detect(image, pyramid, &survivors, &out.features);
   out.num_new = int(out.features.size()) - out.num_tracked;
   out.timing.detect_ms = msSince(t0);
 

@@ -50,6 +50,9 @@ struct TrackerOptions {
   static constexpr int kMaxHistory = 32;
 
   int max_features = 200;          ///< LF-VIO's PAL setting (max_cnt)
+  /// Detection runs when at least this many features are missing (1 = whenever one is): scoring
+  /// the free area costs about the same for one feature as for twenty.
+  int detect_min_missing = 10;
   double min_separation_deg = 6;   ///< angular NMS between features (bearings), degrees
   /// Valid band in degrees from the optical axis, [min, max]; empty = the calibration's band.
   std::optional<std::pair<double, double>> band_deg;
@@ -66,7 +69,7 @@ struct TrackerOptions {
   int tile_px = 32;                ///< corners are scored only on tiles of this size with free pixels
   int detect_level = 1;            ///< pyramid level corners are scored on (<= klt_levels), 0 = full resolution
   bool equalize = false;           ///< CLAHE (clip 3, 8x8 tiles) before tracking and detection
-  int klt_window_px = 21;          ///< KLT window (odd), pixels; LF-VIO uses 41 on the PAL
+  int klt_window_px = 15;          ///< KLT window (odd), pixels; LF-VIO uses 41 on the PAL
   int klt_levels = 3;              ///< pyramid levels above the base (OpenCV maxLevel)
   int klt_max_iterations = 30;
   double klt_epsilon = 0.01;       ///< px
@@ -76,7 +79,7 @@ struct TrackerOptions {
   /// induces through the lens (see tracker.cpp). 0 = off (frame-to-frame KLT only).
   int ref_patch_half_px = 8;       ///< patch of (2h+1)^2 pixels
   int ref_max_iterations = 10;
-  double ref_step_px = 0.005;      ///< the alignment stops when an update moves the patch less than this
+  double ref_step_px = 0.01;       ///< the alignment stops when an update moves the patch less than this
   double ref_min_zncc = 0.9;       ///< below: the appearance changed too much, the track ends
   double ref_max_correction_px = 1.0;  ///< refinement moving further from KLT's answer ends the track
   double ransac_threshold_deg = 0.08;  ///< Sampson angle of a bearing pair to its epipolar geometry

@@ -6,6 +6,7 @@
 #include <opengv/sac_problems/absolute_pose/AbsolutePoseSacProblem.hpp>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "vio/geometry/geometry_internal.h"
 
@@ -75,20 +76,31 @@ internal::CamPose refine(const std::vector<Eigen::Vector3d>& f_cam,
     s.t_cam_world += delta.tail<3>();
     return s;
   };
-  return internal::levenbergMarquardt<6>(start, 2 * int(inliers.size()), 20, 1e-10, linearize, retract);
+  return internal::levenbergMarquardt<6>(start, 2 * int(inliers.size()), 20, 1e-10, 0.5, linearize, retract);
 }
 
-// The same test as OpenGV's: 1 - f·P/|P| < 1 - cos(threshold), i.e. angle(f, P) < threshold.
-std::vector<int> classify(const std::vector<Eigen::Vector3d>& f_cam,
-                          const std::vector<Eigen::Vector3d>& p_world, const internal::CamPose& s,
-                          double one_minus_cos) {
+// The same test as OpenGV's: 1 - f·P/|P| < 1 - cos(threshold), i.e. angle(f, P) < threshold; and the
+// MSAC score Σ min(1 - f·P/|P|, 1 - cos(threshold)) that judges a refit (see relative_pose.cpp).
+struct Classification {
   std::vector<int> inliers;
-  inliers.reserve(f_cam.size());
+  double score = 0;
+};
+Classification classify(const std::vector<Eigen::Vector3d>& f_cam,
+                        const std::vector<Eigen::Vector3d>& p_world, const internal::CamPose& s,
+                        double one_minus_cos) {
+  Classification c;
+  c.inliers.reserve(f_cam.size());
   for (std::size_t i = 0; i < f_cam.size(); ++i) {
     const Eigen::Vector3d P = s.R_cam_world * p_world[i] + s.t_cam_world;
-    if (1.0 - f_cam[i].dot(P.normalized()) < one_minus_cos) inliers.push_back(int(i));
+    const double d = 1.0 - f_cam[i].dot(P.normalized());
+    if (d < one_minus_cos) {
+      c.inliers.push_back(int(i));
+      c.score += d;
+    } else {
+      c.score += one_minus_cos;
+    }
   }
-  return inliers;
+  return c;
 }
 
 [[noreturn]] void badOption(const char* field, double value, const char* expected) {
@@ -150,16 +162,17 @@ AbsolutePose estimateAbsolutePose(const std::vector<Eigen::Vector3d>& f_cam,
   internal::CamPose pose;
   pose.R_cam_world = ransac.model_coefficients_.leftCols<3>().transpose();
   pose.t_cam_world = -pose.R_cam_world * ransac.model_coefficients_.col(3);
-  std::vector<int> inliers = ransac.inliers_;  // selectWithinDistance: the same test, in index order
+  Classification current = classify(f_cam, p_world, pose, one_minus_cos);
   for (int round = 0; options.refine && round < 3; ++round) {
-    const internal::CamPose refined = refine(f_cam, p_world, inliers, pose);
-    std::vector<int> reclassified = classify(f_cam, p_world, refined, one_minus_cos);
-    if (reclassified.size() < inliers.size()) break;  // a refit that loses inliers is not taken
+    const internal::CamPose refined = refine(f_cam, p_world, current.inliers, pose);
+    Classification next = classify(f_cam, p_world, refined, one_minus_cos);
+    if (next.score > current.score) break;  // a refit that raises the MSAC score is not taken
     pose = refined;
-    const bool same = reclassified == inliers;
-    inliers.swap(reclassified);
+    const bool same = next.inliers == current.inliers;
+    current = std::move(next);
     if (same) break;
   }
+  const std::vector<int>& inliers = current.inliers;
   if (int(inliers.size()) < sample_size) return out;
 
   out.ok = true;

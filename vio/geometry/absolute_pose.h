@@ -34,7 +34,8 @@ struct AbsolutePoseOptions {
   /// Seed of the sampling (SplitMix64): the same input and seed give bit-identical output.
   std::uint64_t seed = 1;
   /// Refine on the inliers: Levenberg-Marquardt on SO(3) x R³ minimizing Σ |B(f) (P/|P| - f)|²
-  /// (B = tangentBasis), then re-classify all points (up to 3 rounds).
+  /// (B = tangentBasis), then re-classify all points (up to 3 rounds; a refit is kept only if it
+  /// lowers the MSAC score Σ min(1 - f·P/|P|, 1 - cos(threshold_rad)) over all points).
   bool refine = true;
 
   /// Throws std::invalid_argument naming the field and what was expected.

@@ -89,6 +89,7 @@ void drawSample(SplitMix64& rng, int k, std::vector<int>* pool, std::vector<int>
 // ---- Levenberg-Marquardt on a small manifold state ----------------------------------------------
 
 /// Minimizes 0.5 Σ r² over a state with N degrees of freedom and `num_residuals` scalar residuals.
+/// Steps are limited to max_step in max-norm (a box trust region).
 /// `linearize(x, &H, &g)` returns the cost at x and fills H = JᵀJ, g = Jᵀr (one pass over the
 /// residuals per iteration: a step is linearized where it lands and kept only if the cost did not
 /// go up). `retract(x, delta)` returns the state moved by delta. Stops after max_iterations, or after
@@ -104,7 +105,7 @@ void drawSample(SplitMix64& rng, int k, std::vector<int>* pool, std::vector<int>
 /// exceeds 1e12.
 template <int N, typename State, typename Linearize, typename Retract>
 State levenbergMarquardt(State x, int num_residuals, int max_iterations, double step_tolerance,
-                         Linearize&& linearize, Retract&& retract) {
+                         double max_step, Linearize&& linearize, Retract&& retract) {
   using Mat = Eigen::Matrix<double, N, N>;
   using Vec = Eigen::Matrix<double, N, 1>;
   double lambda = 1e-6;
@@ -117,7 +118,12 @@ State levenbergMarquardt(State x, int num_residuals, int max_iterations, double 
     Mat A = H;
     const double floor = 1e-12 * std::max(1.0, H.diagonal().maxCoeff());
     for (int i = 0; i < N; ++i) A(i, i) += lambda * std::max(H(i, i), floor);
-    const Vec delta = A.ldlt().solve(-g);
+    Vec delta = A.ldlt().solve(-g);
+    // A box trust region: a step is scaled down to max_step (max-norm). Rotation and sphere charts
+    // are only good locally, and a weakly observed direction (the translation of a short baseline)
+    // otherwise gets steps of half a radian that fail and only raise the damping.
+    const double step_norm = delta.cwiseAbs().maxCoeff();
+    if (step_norm > max_step) delta *= max_step / step_norm;
     if (!delta.allFinite()) {
       lambda *= 10;
       continue;

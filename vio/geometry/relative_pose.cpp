@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "vio/geometry/bearing.h"
 #include "vio/geometry/geometry_internal.h"
@@ -172,17 +173,32 @@ RelativeState refine(const std::vector<Eigen::Vector3d>& f1, const std::vector<E
     internal::retractRelative(delta, &s.R_2_1, &s.t_2_1);
     return s;
   };
-  return internal::levenbergMarquardt<5>(x, int(inliers.size()), 10, 1e-10, linearize, retract);
+  return internal::levenbergMarquardt<5>(x, int(inliers.size()), 10, 1e-10, 0.1, linearize, retract);
 }
 
-std::vector<int> classify(const std::vector<Eigen::Vector3d>& f1, const std::vector<Eigen::Vector3d>& f2,
-                          const RelativeState& s, double threshold_rad) {
-  const Eigen::Matrix3d E_2_1 = internal::skew(s.t_2_1) * s.R_2_1;
+// The inliers of a pose and its MSAC score Σ min(d², threshold²) over all correspondences (lower
+// is better): the yardstick for whether a refit improved the pose. (The raw inlier count is not: a
+// minimal-sample model often admits a few more borderline points than the least-squares fit of its
+// own inliers, while being far worse on all the others.)
+struct Classification {
   std::vector<int> inliers;
-  inliers.reserve(f1.size());
-  for (std::size_t i = 0; i < f1.size(); ++i)
-    if (internal::sampsonErrorRad(E_2_1, f1[i], f2[i]) < threshold_rad) inliers.push_back(int(i));
-  return inliers;
+  double score = 0;
+};
+Classification classify(const std::vector<Eigen::Vector3d>& f1, const std::vector<Eigen::Vector3d>& f2,
+                        const RelativeState& s, double threshold_rad) {
+  const Eigen::Matrix3d E_2_1 = internal::skew(s.t_2_1) * s.R_2_1;
+  Classification c;
+  c.inliers.reserve(f1.size());
+  for (std::size_t i = 0; i < f1.size(); ++i) {
+    const double d = internal::sampsonErrorRad(E_2_1, f1[i], f2[i]);
+    if (d < threshold_rad) {
+      c.inliers.push_back(int(i));
+      c.score += d * d;
+    } else {
+      c.score += threshold_rad * threshold_rad;
+    }
+  }
+  return c;
 }
 
 // Cheirality of one inlier for (R, t) and (R, -t) at once. The midpoint of the two rays — ray 1:
@@ -262,21 +278,22 @@ RelativePose estimateRelativePose(const std::vector<Eigen::Vector3d>& f1,
   out.iterations = ransac.iterations_;
   if (!found || int(ransac.inliers_.size()) < sample_size) return out;
 
-  // Refit on all inliers, re-classify, repeat while the set grows (at most 3 rounds). A refit that
-  // loses inliers is not taken.
+  // Refit on all inliers, re-classify, repeat until the set is stable (at most 3 rounds). A refit
+  // that raises the MSAC score is not taken.
   RelativeState state;
   fromOpenGv(ransac.model_coefficients_, &state.R_2_1, &state.t_2_1);
   state.t_2_1.normalize();
-  std::vector<int> inliers = ransac.inliers_;  // selectWithinDistance: the same test, in index order
+  Classification current = classify(f1, f2, state, options.threshold_rad);
   for (int round = 0; round < 3; ++round) {
-    const RelativeState refined = refine(f1, f2, inliers, state);
-    std::vector<int> reclassified = classify(f1, f2, refined, options.threshold_rad);
-    if (reclassified.size() < inliers.size()) break;
+    const RelativeState refined = refine(f1, f2, current.inliers, state);
+    Classification next = classify(f1, f2, refined, options.threshold_rad);
+    if (next.score > current.score) break;
     state = refined;
-    const bool same = reclassified == inliers;
-    inliers.swap(reclassified);
+    const bool same = next.inliers == current.inliers;
+    current = std::move(next);
     if (same) break;
   }
+  const std::vector<int>& inliers = current.inliers;
   if (int(inliers.size()) < sample_size) return out;
 
   // Cheirality among the four decompositions of E = [t]x R: (R, ±t) and the twisted pair

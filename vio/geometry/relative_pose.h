@@ -70,7 +70,8 @@ struct RelativePose {
 /// Steps: RANSAC (OpenGV's Ransac over its CentralRelativePoseSacProblem, seeded from options.seed,
 /// adaptive stop) with the Sampson angular distance above; a Levenberg-Marquardt refit of (R_2_1,
 /// t_2_1 on the unit sphere) minimizing Σ d² over the inliers, re-classifying all points after it
-/// (up to 3 rounds); then, of the four decompositions (R, ±t) and (R_t(pi) R, ±t) of the refined
+/// (up to 3 rounds; a refit is kept only if it lowers the MSAC score Σ min(d², threshold_rad²) over
+/// all points); then, of the four decompositions (R, ±t) and (R_t(pi) R, ±t) of the refined
 /// E, the one with most inliers in front of both cameras, each inlier triangulated in frame 1 by the
 /// midpoint of the two rays and tested with dot products (ties, e.g. a noise-free pure rotation with
 /// no parallax at all, go to the candidate with the largest Σ f2·(R f1)).
