@@ -238,6 +238,7 @@ struct BenchCliOptions {
   int threads = -1;
   int max_features = 200;
   std::string detector = "shi_tomasi";
+  vio::TrackerOptions tracker;
 };
 
 // The front end's own time per frame, images decoded beforehand (I/O is not the front end's),
@@ -271,6 +272,7 @@ void runBenchFrontend(const BenchCliOptions& b) {
   std::vector<cv::Mat> images;
   for (std::size_t k = 0; k < n; ++k) images.push_back(vio::readFrontendImage(seq.images[k].path, cam.width(), cam.height()));
   TrackCliOptions to;
+  to.tracker = b.tracker;
   to.tracker.max_features = b.max_features;
   to.detector = b.detector;
   vio::Tracker tracker(cam, trackerOptions(to), vio::CameraImuLink{seq.T_body_cam.topLeftCorner<3, 3>(), seq.td_s});
@@ -320,6 +322,7 @@ void addVioCommands(CLI::App& app) {
   t->add_option("--min-sep-deg", o->tracker.min_separation_deg, "Angular separation of features [deg]")->capture_default_str();
   t->add_option("--window", o->tracker.klt_window_px, "KLT window [px], odd")->capture_default_str();
   t->add_option("--levels", o->tracker.klt_levels, "KLT pyramid levels")->capture_default_str();
+  t->add_option("--klt-iterations", o->tracker.klt_max_iterations, "KLT iterations per level")->capture_default_str();
   t->add_option("--fb-px", o->tracker.fb_max_px, "Forward-backward threshold [px]")->capture_default_str();
   t->add_option("--ransac-deg", o->tracker.ransac_threshold_deg, "RANSAC threshold: bearing to epipolar plane [deg]")->capture_default_str();
   t->add_option("--ransac-window", o->tracker.ransac_window_frames, "RANSAC also against the frames this many back (e.g. 4,12; 0: none)")->delimiter(',')->capture_default_str();
@@ -347,6 +350,13 @@ void addVioCommands(CLI::App& app) {
   bf->add_option("--threads", b->threads, "OpenCV threads (default: all cores)");
   bf->add_option("--max-features", b->max_features, "Features per frame")->capture_default_str();
   bf->add_option("--detector", b->detector, "shi_tomasi or fast")->capture_default_str();
+  bf->add_option("--detect-level", b->tracker.detect_level, "Pyramid level corners are scored on")->capture_default_str();
+  bf->add_option("--klt-iterations", b->tracker.klt_max_iterations, "KLT iterations per level")->capture_default_str();
+  bf->add_option("--ransac-window", b->tracker.ransac_window_frames, "RANSAC windows")->delimiter(',')->capture_default_str();
+  bf->add_option("--window", b->tracker.klt_window_px, "KLT window [px], odd")->capture_default_str();
+  bf->add_option("--levels", b->tracker.klt_levels, "KLT pyramid levels")->capture_default_str();
+  bf->add_option("--fb-px", b->tracker.fb_max_px, "Forward-backward threshold [px] (0: off)")->capture_default_str();
+  bf->add_option("--ref-half", b->tracker.ref_patch_half_px, "Reference patch half size [px] (0: off)")->capture_default_str();
   bf->callback([b] { runBenchFrontend(*b); });
 }
 

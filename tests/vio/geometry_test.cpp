@@ -611,7 +611,9 @@ TEST(Jacobians, SampsonResidualMatchesNumericTwin) {
     // Off the exact solution (r != 0) so that every term of the Jacobian matters.
     const Eigen::Vector3d f2 = testing::perturb(rng, s.f2[k], 0.01);
     Eigen::Matrix<double, 1, 5> J;
-    internal::sampsonResidual(s.R_2_1, t, s.f1[k], f2, &J);
+    const double r = internal::sampsonResidual(s.R_2_1, t, s.f1[k], f2, &J);
+    // The refit's residual is the inlier distance (same quantity, two formulas).
+    EXPECT_NEAR(std::abs(r), epipolarErrorRad(s.R_2_1, t, s.f1[k], f2), 1e-12);
     const double h = 1e-6;
     for (int i = 0; i < 5; ++i) {
       auto r_at = [&](double step) {

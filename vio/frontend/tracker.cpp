@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/video/tracking.hpp>
 #include <string>
@@ -217,8 +218,11 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
     std::vector<float> err;
     cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st, err, win, options_.klt_levels, crit, flags);
     std::vector<cv::Point2f> pb = p0;
+    // The backward pass starts where the track came from: a good track converges there within a
+    // fraction of a pixel, so the base level suffices (a third of the forward pass's cost); a bad
+    // one lands farther than fb_max_px, or fails.
     if (options_.fb_max_px > 0)
-      cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, pb, st_back, err, win, options_.klt_levels, crit,
+      cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, pb, st_back, err, win, 0, crit,
                                cv::OPTFLOW_USE_INITIAL_FLOW);
     else
       st_back.assign(p0.size(), 1);
@@ -290,9 +294,15 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
   // --- drift-free refinement against each track's reference patch --------------------------------
   t0 = std::chrono::steady_clock::now();
   if (options_.ref_patch_half_px > 0) {
-    for (Track& t : survivors)
-      if (!refine(image, &t)) {
-        t.age = -1;
+    // Tracks are independent: refined in parallel, each writing only its own entry, so the result
+    // does not depend on the thread count.
+    std::vector<std::uint8_t> ok(survivors.size(), 0);
+    cv::parallel_for_(cv::Range(0, int(survivors.size())), [&](const cv::Range& r) {
+      for (int i = r.start; i < r.end; ++i) ok[std::size_t(i)] = refine(image, &survivors[std::size_t(i)]);
+    });
+    for (std::size_t i = 0; i < survivors.size(); ++i)
+      if (!ok[i]) {
+        survivors[i].age = -1;
         ++out.lost_ref;
       }
     dropMarked(&f_prev);

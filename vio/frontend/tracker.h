@@ -67,11 +67,11 @@ struct TrackerOptions {
   /// and its dark rim), and the edge itself is a strong, static contour. -1 = ref_patch_half_px + 2.
   int edge_margin_px = -1;
   int tile_px = 32;                ///< corners are scored only on tiles of this size with free pixels
-  int detect_level = 1;            ///< pyramid level corners are scored on (<= klt_levels), 0 = full resolution
+  int detect_level = 2;            ///< pyramid level corners are scored on (<= klt_levels), 0 = full resolution
   bool equalize = false;           ///< CLAHE (clip 3, 8x8 tiles) before tracking and detection
   int klt_window_px = 15;          ///< KLT window (odd), pixels; LF-VIO uses 41 on the PAL
-  int klt_levels = 3;              ///< pyramid levels above the base (OpenCV maxLevel)
-  int klt_max_iterations = 30;
+  int klt_levels = 2;              ///< pyramid levels above the base (OpenCV maxLevel)
+  int klt_max_iterations = 10;    ///< per level; the reference-patch refinement sets the final sub-pixel position
   double klt_epsilon = 0.01;       ///< px
   double fb_max_px = 1.0;          ///< forward-backward: |p - back(forward(p))| <= this, pixels
   /// Drift-free refinement: every frame, each track's position is refined against the patch it had
