@@ -214,18 +214,19 @@ void runTrack(const TrackCliOptions& o) {
                 so.tracker.band_deg ? so.tracker.band_deg->second : cam.thetaMaxRad() * 180 / M_PI, o.detector.c_str(),
                 so.tracker.klt_window_px, so.tracker.klt_window_px, so.tracker.klt_levels, (!o.no_imu && !seq.imu.empty()) ? "on" : "off");
     printStageTable(stageStats(frames));
-    double lk = 0, lr = 0, rj = 0, rw = 0, nn = 0;
+    double lk = 0, lr = 0, rj = 0, rw = 0, rd = 0, nn = 0;
     for (const vio::TrackedFrame& f : frames) {
       lk += f.lost_klt;
       lr += f.lost_ref;
       rj += double(f.rejected.size());
       rw += f.rejected_window;
+      rd += f.rejected_depth;
       nn += f.num_new;
     }
     const double nf = double(std::max<std::size_t>(frames.size(), 1));
     std::printf("per frame: %.1f new, %.2f lost in KLT / fb / band, %.2f ended by the reference patch, %.2f removed by "
-                "RANSAC (%.2f of them over the wider baselines)\n",
-                nn / nf, lk / nf, lr / nf, rj / nf, rw / nf);
+                "RANSAC (%.2f of them over the wider baselines) and %.2f by the three-view depth check\n",
+                nn / nf, lk / nf, lr / nf, rj / nf - rd / nf, rw / nf, rd / nf);
     if (!o.out.empty()) writeTextAtomic(o.out, tracks_text);
   }
   // Scoring against the ground truth, when the sequence has it.
@@ -326,6 +327,9 @@ void addVioCommands(CLI::App& app) {
   t->add_option("--fb-px", o->tracker.fb_max_px, "Forward-backward threshold [px]")->capture_default_str();
   t->add_option("--ransac-deg", o->tracker.ransac_threshold_deg, "RANSAC threshold: bearing to epipolar plane [deg]")->capture_default_str();
   t->add_option("--ransac-window", o->tracker.ransac_window_frames, "RANSAC also against the frames this many back (e.g. 4,12; 0: none)")->delimiter(',')->capture_default_str();
+  t->add_option("--depth-sigma", o->tracker.depth_check_sigma, "Three-view depth check: sigmas (0: off)")->capture_default_str();
+  t->add_option("--depth-parallax-deg", o->tracker.depth_check_min_parallax_deg, "Three-view depth check: minimum parallax [deg]")->capture_default_str();
+  t->add_option("--bearing-noise-deg", o->tracker.bearing_noise_deg, "Bearing noise the depth check assumes [deg]")->capture_default_str();
   t->add_option("--ref-half", o->tracker.ref_patch_half_px, "Reference-patch refinement: half size [px] (0: off)")->capture_default_str();
   t->add_option("--ref-zncc", o->tracker.ref_min_zncc, "Reference patch: minimum normalised correlation")->capture_default_str();
   t->add_option("--ref-max-px", o->tracker.ref_max_correction_px, "Reference patch: largest correction of KLT [px]")->capture_default_str();

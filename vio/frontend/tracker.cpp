@@ -78,6 +78,10 @@ void TrackerOptions::validate() const {
   if (ransac_window_frames.size() > 4) badOption("ransac_window_frames", "expected at most 4 windows");
   for (int w : ransac_window_frames)
     if (w < 2 || w >= kMaxHistory) badOption("ransac_window_frames", "expected windows of 2.." + std::to_string(kMaxHistory - 1) + " frames");
+  if (!(depth_check_sigma >= 0)) badOption("depth_check_sigma", "expected >= 0 (0: off)");
+  if (!(depth_check_min_parallax_deg > 0 && depth_check_min_parallax_deg < 90))
+    badOption("depth_check_min_parallax_deg", "expected (0, 90) degrees");
+  if (!(bearing_noise_deg > 0)) badOption("bearing_noise_deg", "expected > 0 degrees");
   if (ref_patch_half_px < 0 || ref_patch_half_px > 32) badOption("ref_patch_half_px", "expected 0..32 pixels");
   if (ref_max_iterations < 1) badOption("ref_max_iterations", "expected >= 1");
   if (!(ref_min_zncc > -1 && ref_min_zncc < 1)) badOption("ref_min_zncc", "expected a value in (-1, 1)");
@@ -250,7 +254,7 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
   t0 = std::chrono::steady_clock::now();
   auto removeOutliers = [&](const std::vector<std::size_t>& idx, const std::vector<Eigen::Vector3d>& fa,
                             const std::vector<Eigen::Vector3d>& fb, std::uint64_t seed, bool window,
-                            Eigen::Matrix3d* R_b_a) {
+                            Eigen::Matrix3d* R_b_a, RelativePose* pose = nullptr) {
     if (int(idx.size()) < options_.ransac_min_points) return false;
     RelativePoseOptions ro;
     ro.threshold_rad = options_.ransac_threshold_deg * kDegToRad;
@@ -266,6 +270,7 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
       t.age = -1;  // marked for removal
     }
     if (R_b_a) *R_b_a = rp.R_2_1;
+    if (pose) *pose = rp;
     return true;
   };
   auto dropMarked = [&](std::vector<Eigen::Vector3d>* fp) {
@@ -313,6 +318,7 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
   t0 = std::chrono::steady_clock::now();
   const int N = TrackerOptions::kMaxHistory;
   for (Track& t : survivors) t.history[std::size_t(frame_index_ % N)] = t.bearing;
+  std::vector<RelativePose> window_pose(options_.ransac_window_frames.size());
   for (std::size_t w = 0; w < options_.ransac_window_frames.size(); ++w) {
     const int W = options_.ransac_window_frames[w];
     if (frame_index_ < W) continue;
@@ -324,9 +330,12 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
         fa.push_back(survivors[i].history[std::size_t((frame_index_ - W) % N)]);
         fb.push_back(survivors[i].bearing);
       }
-    removeOutliers(idx, fa, fb, options_.seed + 8 * std::uint64_t(frame_index_) + 1 + w, true, nullptr);
+    removeOutliers(idx, fa, fb, options_.seed + 8 * std::uint64_t(frame_index_) + 1 + w, true, nullptr,
+                   &window_pose[w]);
     dropMarked(&f_prev);
   }
+  out.rejected_depth = depthConsistency(window_pose, &survivors, &out);
+  if (out.rejected_depth > 0) dropMarked(&f_prev);
   out.timing.ransac_ms += msSince(t0);
 
   const double dt_s = frame_index_ > 0 ? 1e-9 * double(t_ns - prev_t_ns_) : 0;
@@ -531,6 +540,75 @@ void Tracker::detect(const cv::Mat& image, const std::vector<cv::Mat>& pyramid, 
     tracks->push_back(std::move(t));
     ++n;
   }
+}
+
+// Three views: this frame k and the frames k - Wa, k - Wb of the two widest RANSAC windows. Each
+// pair's pose (unit baseline) triangulates the track's depth in frame k, by the midpoint of the two
+// rays; for every static point the two depths have the same ratio, |t_k_b| / |t_k_a|, which the
+// median over the tracks estimates. A track whose log depth ratio is off that median by more than
+// depth_check_sigma times its first-order standard deviation (bearing noise over the sine of each
+// pair's rotation-compensated parallax, both rays noisy) is no fixed point of the scene: a
+// T-junction, or a patch sliding along its epipolar line, which no two-view test can see.
+int Tracker::depthConsistency(const std::vector<RelativePose>& window_pose, std::vector<Track>* tracks,
+                              TrackedFrame* out) const {
+  const std::size_t nw = options_.ransac_window_frames.size();
+  if (!(options_.depth_check_sigma > 0) || nw < 2) return 0;
+  // The two widest windows.
+  std::size_t ia = 0, ib = 0;
+  for (std::size_t w = 0; w < nw; ++w)
+    if (options_.ransac_window_frames[w] > options_.ransac_window_frames[ib]) ib = w;
+  ia = ib == 0 ? 1 : 0;
+  for (std::size_t w = 0; w < nw; ++w)
+    if (w != ib && options_.ransac_window_frames[w] > options_.ransac_window_frames[ia]) ia = w;
+  const RelativePose& pa = window_pose[ia];
+  const RelativePose& pb = window_pose[ib];
+  if (!pa.ok || !pb.ok) return 0;
+  const int Wa = options_.ransac_window_frames[ia], Wb = options_.ransac_window_frames[ib];
+  const int N = TrackerOptions::kMaxHistory;
+  const double min_sin = std::sin(options_.depth_check_min_parallax_deg * kDegToRad);
+  const double sigma_theta = options_.bearing_noise_deg * kDegToRad;
+  // Depth along f_k of the point seen as f_1 in frame 1, X_k = R_k_1 X_1 + t_k_1 (least squares of
+  // lambda_k f_k - lambda_1 R f_1 = t). Returns false for parallax below the minimum or a point
+  // behind either view.
+  auto depth = [&](const RelativePose& p, const Eigen::Vector3d& f1, const Eigen::Vector3d& fk, double* log_d,
+                   double* sin_par) {
+    const Eigen::Vector3d g = p.R_2_1 * f1;
+    const double c = fk.dot(g), s2 = 1 - c * c;
+    if (!(s2 > min_sin * min_sin)) return false;
+    const double ft = fk.dot(p.t_2_1), gt = g.dot(p.t_2_1);
+    const double lk = (ft - c * gt) / s2, l1 = (c * ft - gt) / s2;
+    if (!(lk > 0 && l1 > 0)) return false;
+    *log_d = std::log(lk);
+    *sin_par = std::sqrt(s2);
+    return true;
+  };
+  struct Entry {
+    std::size_t i;
+    double r, sigma;
+  };
+  std::vector<Entry> e;
+  for (std::size_t i = 0; i < tracks->size(); ++i) {
+    const Track& t = (*tracks)[i];
+    if (t.age <= Wb) continue;
+    double la, lb, sa, sb;
+    if (!depth(pa, t.history[std::size_t((frame_index_ - Wa) % N)], t.bearing, &la, &sa)) continue;
+    if (!depth(pb, t.history[std::size_t((frame_index_ - Wb) % N)], t.bearing, &lb, &sb)) continue;
+    e.push_back({i, la - lb, std::sqrt(2.0) * sigma_theta * std::sqrt(1 / (sa * sa) + 1 / (sb * sb))});
+  }
+  if (int(e.size()) < options_.ransac_min_points) return 0;
+  std::vector<double> r(e.size());
+  for (std::size_t k = 0; k < e.size(); ++k) r[k] = e[k].r;
+  std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
+  const double median = r[r.size() / 2];
+  int n = 0;
+  for (const Entry& x : e)
+    if (std::abs(x.r - median) > options_.depth_check_sigma * x.sigma) {
+      Track& t = (*tracks)[x.i];
+      out->rejected.push_back({t.id, Eigen::Vector2d(t.px.x, t.px.y)});
+      t.age = -1;
+      ++n;
+    }
+  return n;
 }
 
 Eigen::Matrix<double, 3, 2> Tracker::liftJacobian(const Eigen::Vector2d& px) const {

@@ -35,6 +35,7 @@
 
 #include "sim/camera/camera.h"
 #include "sim/io/euroc.h"
+#include "vio/geometry/relative_pose.h"
 
 namespace palsim::vio {
 
@@ -87,6 +88,12 @@ struct TrackerOptions {
   /// both: a wider baseline exposes tracks that slide slowly (T-junctions, a KLT lock on a
   /// neighbouring texture) that no frame-to-frame test sees. Each in [2, kMaxHistory); empty = off.
   std::vector<int> ransac_window_frames = {3, 8, 16};
+  /// Three-view depth consistency over the two widest windows (see tracker.cpp): a track whose depth
+  /// from the one pair disagrees with its depth from the other by more than this many standard
+  /// deviations is removed. 0 = off.
+  double depth_check_sigma = 5;
+  double depth_check_min_parallax_deg = 1;  ///< pairs with less parallax give no depth to compare
+  double bearing_noise_deg = 0.02;          ///< per bearing, what the tracker achieves (~0.06 px on the PAL)
   int ransac_min_points = 12;      ///< fewer matched tracks: no RANSAC this frame
   bool predict_with_gyro = true;   ///< use IMU samples (when given) to seed KLT
   std::uint64_t seed = 1;
@@ -130,6 +137,7 @@ struct TrackedFrame {
   int lost_klt = 0;         ///< KLT failure, forward-backward check, left the band
   int lost_ref = 0;         ///< ended by the reference-patch refinement (appearance changed)
   int rejected_window = 0;  ///< of `rejected`, removed by the wide-baseline RANSAC
+  int rejected_depth = 0;   ///< of `rejected`, removed by the three-view depth consistency
   bool ransac_ran = false;
   bool predicted = false;   ///< KLT was seeded from the gyro
   FrontendTiming timing;
@@ -177,6 +185,8 @@ class Tracker {
               std::vector<Feature>* out);
   bool makeReference(const cv::Mat& image, Track* t) const;
   bool inMask(const cv::Point2f& px) const;
+  int depthConsistency(const std::vector<RelativePose>& window_pose, std::vector<Track>* tracks,
+                       TrackedFrame* out) const;
   bool refine(const cv::Mat& image, Track* t) const;
   Eigen::Matrix<double, 3, 2> liftJacobian(const Eigen::Vector2d& px) const;
 
