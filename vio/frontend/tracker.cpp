@@ -254,7 +254,7 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
   t0 = std::chrono::steady_clock::now();
   auto removeOutliers = [&](const std::vector<std::size_t>& idx, const std::vector<Eigen::Vector3d>& fa,
                             const std::vector<Eigen::Vector3d>& fb, std::uint64_t seed, bool window,
-                            Eigen::Matrix3d* R_b_a, RelativePose* pose = nullptr) {
+                            RelativePose* pose) {
     if (int(idx.size()) < options_.ransac_min_points) return false;
     RelativePoseOptions ro;
     ro.threshold_rad = options_.ransac_threshold_deg * kDegToRad;
@@ -269,8 +269,7 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
       out.rejected_window += window;
       t.age = -1;  // marked for removal
     }
-    if (R_b_a) *R_b_a = rp.R_2_1;
-    if (pose) *pose = rp;
+    *pose = rp;
     return true;
   };
   auto dropMarked = [&](std::vector<Eigen::Vector3d>* fp) {
@@ -287,10 +286,9 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
   {
     std::vector<std::size_t> idx(survivors.size());
     for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
-    Eigen::Matrix3d R_cur_prev;
+    RelativePose rp;
     const std::uint64_t seed = options_.seed + 8 * std::uint64_t(frame_index_);
-    if (removeOutliers(idx, f_prev, f_cur, seed, false, &R_cur_prev) && !have_gyro)
-      R_prev_cur = R_cur_prev.transpose();
+    if (removeOutliers(idx, f_prev, f_cur, seed, false, &rp) && !have_gyro) R_prev_cur = rp.R_2_1.transpose();
     dropMarked(&f_prev);
   }
   out.timing.ransac_ms = msSince(t0);
@@ -330,8 +328,7 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
         fa.push_back(survivors[i].history[std::size_t((frame_index_ - W) % N)]);
         fb.push_back(survivors[i].bearing);
       }
-    removeOutliers(idx, fa, fb, options_.seed + 8 * std::uint64_t(frame_index_) + 1 + w, true, nullptr,
-                   &window_pose[w]);
+    removeOutliers(idx, fa, fb, options_.seed + 8 * std::uint64_t(frame_index_) + 1 + w, true, &window_pose[w]);
     dropMarked(&f_prev);
   }
   out.rejected_depth = depthConsistency(window_pose, &survivors, &out);
@@ -667,7 +664,6 @@ bool Tracker::makeReference(const cv::Mat& image, Track* t) const {
   // A corner constrains all six parameters; an edge or a blob leaves some directions weak.
   if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-6 * ldlt.vectorD().maxCoeff())) return false;
   t->ref_H_inv = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
-  t->ref_sigma = sigma;
   t->J_f_px_ref = liftJacobian(Eigen::Vector2d(u0, v0));
   t->R_c0_cref = R_c0_ck_;
   t->A.setIdentity();
@@ -698,7 +694,8 @@ bool Tracker::refine(const cv::Mat& image, Track* t) const {
   Eigen::Matrix2d A = A_rot * t->A_rot.inverse() * t->A;
   const Eigen::Vector2d p_klt(t->px.x, t->px.y);
   Eigen::Vector2d p = p_klt;
-  std::vector<float> In(n);
+  thread_local std::vector<float> In;  // per worker thread: refine runs in parallel over tracks
+  In.resize(n);
   double zncc = -1;
   for (int it = 0; it < options_.ref_max_iterations; ++it) {
     const double reach = h * (A.cwiseAbs().rowwise().sum().maxCoeff()) + 1;

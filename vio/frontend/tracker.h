@@ -174,7 +174,6 @@ class Tracker {
     Eigen::Matrix<double, 6, 6> ref_H_inv = Eigen::Matrix<double, 6, 6>::Zero();  ///< inverse Gauss-Newton matrix (affine)
     Eigen::Matrix2d A = Eigen::Matrix2d::Identity();      ///< reference patch -> this image, last refined
     Eigen::Matrix2d A_rot = Eigen::Matrix2d::Identity();  ///< the rotation-predicted part of it
-    double ref_sigma = 0;
     Eigen::Matrix<double, 3, 2> J_f_px_ref = Eigen::Matrix<double, 3, 2>::Zero();
     Eigen::Matrix3d R_c0_cref = Eigen::Matrix3d::Identity();
     std::array<Eigen::Vector3d, TrackerOptions::kMaxHistory> history;  ///< bearing at frame k is history[k % N]
