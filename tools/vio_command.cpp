@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <unistd.h>
-#include <fstream>
 #include <memory>
 #include <numeric>
 #include <opencv2/core/utility.hpp>
@@ -30,20 +29,31 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The front end's options, shared by `vio track` and `bench vio-frontend`.
+struct FrontendCliOptions {
+  std::string band;  // MIN:MAX degrees
+  std::string detector = "shi_tomasi";
+  vio::TrackerOptions tracker;  // every other option binds here (defaults from the struct)
+  bool no_imu = false;
+  int threads = -1;
+};
+
 struct TrackCliOptions {
   std::string seq;
   std::string calib;
   std::string frames;  // A:B
-  std::string band;    // MIN:MAX degrees
   std::string out;
   std::string overlay;
   std::string score_file;  // score this track file instead of running the front end
   std::string scored_out;  // per-observation truth
-  std::string detector = "shi_tomasi";
-  vio::TrackerOptions tracker;  // every other front-end option binds here (defaults from the struct)
-  bool no_imu = false;
+  FrontendCliOptions fe;
   bool quiet = false;
-  int threads = -1;
+};
+
+struct BenchCliOptions {
+  std::string seq;
+  int frames = 300;
+  FrontendCliOptions fe;
 };
 
 std::pair<double, double> parseRange(const std::string& text, const std::string& option) {
@@ -60,7 +70,7 @@ std::pair<double, double> parseRange(const std::string& text, const std::string&
   }
 }
 
-vio::TrackerOptions trackerOptions(const TrackCliOptions& o) {
+vio::TrackerOptions trackerOptions(const FrontendCliOptions& o) {
   vio::TrackerOptions t = o.tracker;
   if (o.detector == "shi_tomasi") t.detector = vio::TrackerOptions::Detector::kShiTomasi;
   else if (o.detector == "fast") t.detector = vio::TrackerOptions::Detector::kFast;
@@ -125,20 +135,6 @@ void printStageTable(const StageStats& s) {
               percentile(s.total_nodetect, 50), percentile(s.total_nodetect, 99), s.total_nodetect.size());
 }
 
-void writeTextAtomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw InputError(path + ": cannot open for writing");
-    f << text;
-    f.flush();
-    if (!f) throw InputError(path + ": write failed");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw InputError(path + ": cannot move the temporary file into place: " + ec.message());
-}
-
 std::vector<eval::TrackObservation> observationsOf(const std::vector<vio::TrackedFrame>& frames) {
   std::vector<eval::TrackObservation> obs;
   for (const vio::TrackedFrame& f : frames) {
@@ -184,19 +180,17 @@ void scoreAndReport(const TrackCliOptions& o, const std::vector<vio::TrackedFram
 }
 
 void runTrack(const TrackCliOptions& o) {
-  if (o.threads > 0) cv::setNumThreads(o.threads);
+  if (o.fe.threads > 0) cv::setNumThreads(o.fe.threads);
   io::EurocReadOptions ro;
   const io::EurocSequence seq = io::readEurocSequence(o.seq, ro, o.calib);
   vio::SequenceFrontendOptions so;
-  so.tracker = trackerOptions(o);
-  so.use_imu = !o.no_imu;
+  so.tracker = trackerOptions(o.fe);
   if (!o.frames.empty()) {
     const auto [a, b] = parseRange(o.frames, "--frames");
     so.first_frame = std::int64_t(a);
     so.end_frame = std::int64_t(b);
   }
   std::vector<vio::TrackedFrame> frames;
-  std::string tracks_text;
   if (o.score_file.empty()) {
     ProgressBar bar("vio track", "frames");
     const auto t0 = std::chrono::steady_clock::now();
@@ -206,13 +200,12 @@ void runTrack(const TrackCliOptions& o) {
       };
     vio::SequenceFrontendResult r = vio::runFrontend(seq, so);
     frames = std::move(r.frames);
-    tracks_text = vio::trackCsv(frames);
     const auto& cam = seq.calibration->camera;
     std::printf("front end: %zu frames, %dx%d, band %.1f..%.1f deg, detector %s, KLT %dx%d %d levels, gyro %s\n",
                 frames.size(), cam.width(), cam.height(),
                 so.tracker.band_deg ? so.tracker.band_deg->first : cam.thetaMinRad() * 180 / M_PI,
-                so.tracker.band_deg ? so.tracker.band_deg->second : cam.thetaMaxRad() * 180 / M_PI, o.detector.c_str(),
-                so.tracker.klt_window_px, so.tracker.klt_window_px, so.tracker.klt_levels, (!o.no_imu && !seq.imu.empty()) ? "on" : "off");
+                so.tracker.band_deg ? so.tracker.band_deg->second : cam.thetaMaxRad() * 180 / M_PI, o.fe.detector.c_str(),
+                so.tracker.klt_window_px, so.tracker.klt_window_px, so.tracker.klt_levels, (so.tracker.predict_with_gyro && !seq.imu.empty()) ? "on" : "off");
     printStageTable(stageStats(frames));
     double lk = 0, lr = 0, rj = 0, rw = 0, rd = 0, nn = 0;
     for (const vio::TrackedFrame& f : frames) {
@@ -227,26 +220,16 @@ void runTrack(const TrackCliOptions& o) {
     std::printf("per frame: %.1f new, %.2f lost in KLT / fb / band, %.2f ended by the reference patch, %.2f removed by "
                 "RANSAC (%.2f of them over the wider baselines) and %.2f by the three-view depth check\n",
                 nn / nf, lk / nf, lr / nf, rj / nf - rd / nf, rw / nf, rd / nf);
-    if (!o.out.empty()) writeTextAtomic(o.out, tracks_text);
+    if (!o.out.empty()) eval::writeTrackCsv(o.out, observationsOf(frames));
   }
   // Scoring against the ground truth, when the sequence has it.
   scoreAndReport(o, frames);
 }
 
-struct BenchCliOptions {
-  std::string seq;
-  int frames = 300;
-  int threads = -1;
-  int max_features = 200;
-  std::string detector = "shi_tomasi";
-  vio::TrackerOptions tracker;
-};
-
-// The front end's own time per frame, images decoded beforehand (I/O is not the front end's),
-// gyro prediction on, over the first `frames` images of SEQ, or of a 10 s default sequence
+// The front end's own time per frame, images decoded beforehand (I/O is not the front end's), over the first `frames` images of SEQ, or of a 10 s default sequence
 // rendered at 1 spp into a temporary folder when SEQ is not given.
 void runBenchFrontend(const BenchCliOptions& b) {
-  if (b.threads > 0) cv::setNumThreads(b.threads);
+  if (b.fe.threads > 0) cv::setNumThreads(b.fe.threads);
   std::string seq_dir = b.seq;
   fs::path tmp;
   if (seq_dir.empty()) {
@@ -272,25 +255,16 @@ void runBenchFrontend(const BenchCliOptions& b) {
   const std::size_t n = std::min<std::size_t>(seq.images.size(), std::size_t(std::max(b.frames, 2)));
   std::vector<cv::Mat> images;
   for (std::size_t k = 0; k < n; ++k) images.push_back(vio::readFrontendImage(seq.images[k].path, cam.width(), cam.height()));
-  TrackCliOptions to;
-  to.tracker = b.tracker;
-  to.tracker.max_features = b.max_features;
-  to.detector = b.detector;
-  vio::Tracker tracker(cam, trackerOptions(to), vio::CameraImuLink{seq.T_body_cam.topLeftCorner<3, 3>(), seq.td_s});
-  std::vector<vio::TrackedFrame> frames;
-  std::size_t next_imu = 0;
-  const std::int64_t td_ns = std::llround(seq.td_s * 1e9);
+  vio::SequenceFrontendOptions so;
+  so.tracker = trackerOptions(b.fe);
+  so.end_frame = std::int64_t(n);
+  so.images = &images;
+  const std::vector<vio::TrackedFrame> frames = vio::runFrontend(seq, so).frames;
   double features = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    while (next_imu < seq.imu.size()) {
-      tracker.addImu(seq.imu[next_imu]);
-      if (seq.imu[next_imu++].t_ns > seq.images[k].t_ns + td_ns) break;
-    }
-    frames.push_back(tracker.track(seq.images[k].t_ns, images[k]));
-    features += double(frames.back().features.size());
-  }
-  std::printf("front end on %zu frames of %s: %dx%d, %d features max (%.1f per frame), %s, %d OpenCV threads\n", n,
-              seq_dir.c_str(), cam.width(), cam.height(), b.max_features, features / double(n), b.detector.c_str(),
+  for (const vio::TrackedFrame& f : frames) features += double(f.features.size());
+  std::printf("front end on %zu frames of %s: %dx%d, %d features max (%.1f per frame), %s, gyro %s, %d OpenCV threads\n",
+              n, seq_dir.c_str(), cam.width(), cam.height(), so.tracker.max_features, features / double(n),
+              b.fe.detector.c_str(), (so.tracker.predict_with_gyro && !seq.imu.empty()) ? "on" : "off",
               cv::getNumThreads());
   const StageStats s = stageStats(frames);
   printStageTable(s);
@@ -299,6 +273,36 @@ void runBenchFrontend(const BenchCliOptions& b) {
               mean(s.total), percentile(s.total, 50), percentile(s.total, 99),
               *std::max_element(s.total.begin(), s.total.end()), s.total_detect.size(), mean(s.total_detect));
   if (!tmp.empty()) fs::remove_all(tmp);
+}
+
+void addFrontendOptions(CLI::App* c, FrontendCliOptions* o) {
+  vio::TrackerOptions& t = o->tracker;
+  c->add_option("--band", o->band, "Valid band MIN:MAX in degrees from the optical axis (default: the calibration's)");
+  c->add_option("--detector", o->detector, "shi_tomasi or fast")->capture_default_str();
+  c->add_option("--max-features", t.max_features, "Features per frame")->capture_default_str();
+  c->add_option("--min-sep-deg", t.min_separation_deg, "Angular separation of features [deg]")->capture_default_str();
+  c->add_option("--window", t.klt_window_px, "KLT window [px], odd")->capture_default_str();
+  c->add_option("--levels", t.klt_levels, "KLT pyramid levels")->capture_default_str();
+  c->add_option("--klt-iterations", t.klt_max_iterations, "KLT iterations per level")->capture_default_str();
+  c->add_option("--fb-px", t.fb_max_px, "Forward-backward threshold [px] (0: off)")->capture_default_str();
+  c->add_option("--ransac-deg", t.ransac_threshold_deg, "RANSAC threshold: bearing to epipolar plane [deg]")->capture_default_str();
+  c->add_option("--ransac-window", t.ransac_window_frames, "RANSAC also against the frames this many back (e.g. 4,12; 0: none)")->delimiter(',')->capture_default_str();
+  c->add_option("--depth-sigma", t.depth_check_sigma, "Three-view depth check: sigmas (0: off)")->capture_default_str();
+  c->add_option("--depth-parallax-deg", t.depth_check_min_parallax_deg, "Three-view depth check: minimum parallax [deg]")->capture_default_str();
+  c->add_option("--bearing-noise-deg", t.bearing_noise_deg, "Bearing noise the depth check assumes [deg]")->capture_default_str();
+  c->add_option("--ref-half", t.ref_patch_half_px, "Reference-patch refinement: half size [px] (0: off)")->capture_default_str();
+  c->add_option("--ref-zncc", t.ref_min_zncc, "Reference patch: minimum normalised correlation")->capture_default_str();
+  c->add_option("--ref-max-px", t.ref_max_correction_px, "Reference patch: largest correction of KLT [px]")->capture_default_str();
+  c->add_option("--ref-step", t.ref_step_px, "Reference patch: stop when an update is below this [px]")->capture_default_str();
+  c->add_option("--detect-level", t.detect_level, "Pyramid level corners are scored on")->capture_default_str();
+  c->add_option("--detect-min-missing", t.detect_min_missing, "Detect when at least this many features are missing")->capture_default_str();
+  c->add_option("--quality", t.quality_level, "Shi-Tomasi: scores >= this times the frame's best")->capture_default_str();
+  c->add_option("--edge-margin", t.edge_margin_px, "Distance of features from the band's edge [px] (-1: auto)")->capture_default_str();
+  c->add_option("--tile", t.tile_px, "Detection tile [px]")->capture_default_str();
+  c->add_option("--min-eigen", t.min_eigenvalue, "Shi-Tomasi: absolute floor of the corner score")->capture_default_str();
+  c->add_flag("--equalize", t.equalize, "CLAHE before tracking");
+  c->add_flag("--no-imu", o->no_imu, "Do not seed KLT with the gyro rotation");
+  c->add_option("--threads", o->threads, "OpenCV threads (default: all cores)");
 }
 
 }  // namespace
@@ -313,36 +317,11 @@ void addVioCommands(CLI::App& app) {
   t->add_option("SEQ", o->seq, "Sequence folder (EuRoC layout; palsim sequences carry ground truth)")->required();
   t->add_option("--calib", o->calib, "Calibration file instead of SEQ/calib/ (camodocal, Kalibr, OCamCalib)");
   t->add_option("--frames", o->frames, "Frames A:B of the image list (B exclusive)");
-  t->add_option("--band", o->band, "Valid band MIN:MAX in degrees from the optical axis (default: the calibration's)");
   t->add_option("--out,-o", o->out, "Write the tracks (csv: t_ns,track_id,u,v,status)");
   t->add_option("--overlay", o->overlay, "Write PNGs of the annulus with tracks coloured by ground-truth error");
   t->add_option("--scored", o->scored_out, "Write every observation with its true pixel, error and truth status (csv)");
   t->add_option("--score", o->score_file, "Score this track file (anyone's front end) instead of running ours");
-  t->add_option("--detector", o->detector, "shi_tomasi or fast")->capture_default_str();
-  t->add_option("--max-features", o->tracker.max_features, "Features per frame")->capture_default_str();
-  t->add_option("--min-sep-deg", o->tracker.min_separation_deg, "Angular separation of features [deg]")->capture_default_str();
-  t->add_option("--window", o->tracker.klt_window_px, "KLT window [px], odd")->capture_default_str();
-  t->add_option("--levels", o->tracker.klt_levels, "KLT pyramid levels")->capture_default_str();
-  t->add_option("--klt-iterations", o->tracker.klt_max_iterations, "KLT iterations per level")->capture_default_str();
-  t->add_option("--fb-px", o->tracker.fb_max_px, "Forward-backward threshold [px]")->capture_default_str();
-  t->add_option("--ransac-deg", o->tracker.ransac_threshold_deg, "RANSAC threshold: bearing to epipolar plane [deg]")->capture_default_str();
-  t->add_option("--ransac-window", o->tracker.ransac_window_frames, "RANSAC also against the frames this many back (e.g. 4,12; 0: none)")->delimiter(',')->capture_default_str();
-  t->add_option("--depth-sigma", o->tracker.depth_check_sigma, "Three-view depth check: sigmas (0: off)")->capture_default_str();
-  t->add_option("--depth-parallax-deg", o->tracker.depth_check_min_parallax_deg, "Three-view depth check: minimum parallax [deg]")->capture_default_str();
-  t->add_option("--bearing-noise-deg", o->tracker.bearing_noise_deg, "Bearing noise the depth check assumes [deg]")->capture_default_str();
-  t->add_option("--ref-half", o->tracker.ref_patch_half_px, "Reference-patch refinement: half size [px] (0: off)")->capture_default_str();
-  t->add_option("--ref-zncc", o->tracker.ref_min_zncc, "Reference patch: minimum normalised correlation")->capture_default_str();
-  t->add_option("--ref-max-px", o->tracker.ref_max_correction_px, "Reference patch: largest correction of KLT [px]")->capture_default_str();
-  t->add_option("--ref-step", o->tracker.ref_step_px, "Reference patch: stop when an update is below this [px]")->capture_default_str();
-  t->add_option("--detect-level", o->tracker.detect_level, "Pyramid level corners are scored on")->capture_default_str();
-  t->add_option("--detect-min-missing", o->tracker.detect_min_missing, "Detect when at least this many features are missing")->capture_default_str();
-  t->add_option("--quality", o->tracker.quality_level, "Shi-Tomasi: scores >= this times the frame's best")->capture_default_str();
-  t->add_option("--edge-margin", o->tracker.edge_margin_px, "Distance of features from the band's edge [px] (-1: auto)")->capture_default_str();
-  t->add_option("--tile", o->tracker.tile_px, "Detection tile [px]")->capture_default_str();
-  t->add_option("--min-eigen", o->tracker.min_eigenvalue, "Shi-Tomasi: absolute floor of the corner score")->capture_default_str();
-  t->add_flag("--equalize", o->tracker.equalize, "CLAHE before tracking");
-  t->add_flag("--no-imu", o->no_imu, "Do not seed KLT with the gyro rotation");
-  t->add_option("--threads", o->threads, "OpenCV threads (default: all cores)");
+  addFrontendOptions(t, &o->fe);
   t->add_flag("--quiet,-q", o->quiet, "No progress bar");
   t->callback([o] { runTrack(*o); });
 
@@ -351,16 +330,7 @@ void addVioCommands(CLI::App& app) {
   auto* bf = bench->add_subcommand("vio-frontend", "Front-end time per frame (detection frames included), images in memory");
   bf->add_option("SEQ", b->seq, "Sequence folder (default: render a short default sequence at 1 spp)");
   bf->add_option("--frames", b->frames, "Frames to run")->capture_default_str();
-  bf->add_option("--threads", b->threads, "OpenCV threads (default: all cores)");
-  bf->add_option("--max-features", b->max_features, "Features per frame")->capture_default_str();
-  bf->add_option("--detector", b->detector, "shi_tomasi or fast")->capture_default_str();
-  bf->add_option("--detect-level", b->tracker.detect_level, "Pyramid level corners are scored on")->capture_default_str();
-  bf->add_option("--klt-iterations", b->tracker.klt_max_iterations, "KLT iterations per level")->capture_default_str();
-  bf->add_option("--ransac-window", b->tracker.ransac_window_frames, "RANSAC windows")->delimiter(',')->capture_default_str();
-  bf->add_option("--window", b->tracker.klt_window_px, "KLT window [px], odd")->capture_default_str();
-  bf->add_option("--levels", b->tracker.klt_levels, "KLT pyramid levels")->capture_default_str();
-  bf->add_option("--fb-px", b->tracker.fb_max_px, "Forward-backward threshold [px] (0: off)")->capture_default_str();
-  bf->add_option("--ref-half", b->tracker.ref_patch_half_px, "Reference patch half size [px] (0: off)")->capture_default_str();
+  addFrontendOptions(bf, &b->fe);
   bf->callback([b] { runBenchFrontend(*b); });
 }
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -57,6 +58,25 @@ class FrontendOnSequence : public ::testing::Test {
 };
 fs::path FrontendOnSequence::root_;
 io::EurocSequence FrontendOnSequence::seq_;
+
+// Every output of every frame, doubles as hex floats: equal strings = bit-identical tracks.
+std::string dump(const std::vector<vio::TrackedFrame>& frames) {
+  std::string s;
+  char buf[256];
+  for (const vio::TrackedFrame& f : frames) {
+    for (const vio::Feature& x : f.features) {
+      std::snprintf(buf, sizeof buf, "%lld %lld %a %a %a %a %a %d %a %a %a\n", (long long)f.t_ns, (long long)x.id,
+                    x.px.x(), x.px.y(), x.bearing.x(), x.bearing.y(), x.bearing.z(), x.age, x.bearing_velocity.x(),
+                    x.bearing_velocity.y(), x.bearing_velocity.z());
+      s += buf;
+    }
+    for (const vio::RejectedObservation& x : f.rejected) {
+      std::snprintf(buf, sizeof buf, "%lld %lld %a %a removed\n", (long long)f.t_ns, (long long)x.id, x.px.x(), x.px.y());
+      s += buf;
+    }
+  }
+  return s;
+}
 
 double thetaDeg(const Eigen::Vector3d& f) { return std::atan2(std::hypot(f.x(), f.y()), f.z()) / kDeg; }
 
@@ -113,10 +133,10 @@ TEST_F(FrontendOnSequence, SameTracksOnAnyThreadCount) {
   vio::SequenceFrontendOptions o;
   const int threads = cv::getNumThreads();
   cv::setNumThreads(1);
-  const std::string one = vio::trackCsv(vio::runFrontend(seq_, o).frames);
+  const std::string one = dump(vio::runFrontend(seq_, o).frames);
   cv::setNumThreads(std::max(2, threads));
-  const std::string two = vio::trackCsv(vio::runFrontend(seq_, o).frames);
-  const std::string again = vio::trackCsv(vio::runFrontend(seq_, o).frames);
+  const std::string two = dump(vio::runFrontend(seq_, o).frames);
+  const std::string again = dump(vio::runFrontend(seq_, o).frames);
   cv::setNumThreads(threads);
   EXPECT_EQ(one, two);
   EXPECT_EQ(two, again);
@@ -131,7 +151,7 @@ TEST_F(FrontendOnSequence, GyroPredictionKeepsTracksAtFastYaw) {
   o.tracker.klt_window_px = 11;
   o.tracker.klt_levels = 0;
   auto survival = [&](bool gyro) {
-    o.use_imu = gyro;
+    o.tracker.predict_with_gyro = gyro;
     const vio::SequenceFrontendResult r = vio::runFrontend(seq_, o);
     double lost = 0, before = 0;
     for (std::size_t k = 1; k < r.frames.size(); ++k) {

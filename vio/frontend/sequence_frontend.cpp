@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <opencv2/imgcodecs.hpp>
 
 namespace palsim::vio {
@@ -29,9 +30,15 @@ SequenceFrontendResult runFrontend(const io::EurocSequence& seq, const SequenceF
   if (first < 0 || first >= end)
     throw FrontendError(seq.root + ": frame range " + std::to_string(first) + ":" + std::to_string(end) +
                         " is empty (the sequence has " + std::to_string(n_images) + " images)");
+  if (options.images && std::int64_t(options.images->size()) != end - first) {
+    // A caller's bug, not bad input.
+    std::fprintf(stderr, "%s:%d: runFrontend: %zu images given for %lld frames\n", __FILE__, __LINE__,
+                 options.images->size(), (long long)(end - first));
+    std::abort();
+  }
 
   std::optional<CameraImuLink> link;
-  if (options.use_imu && !seq.imu.empty()) {
+  if (options.tracker.predict_with_gyro && !seq.imu.empty()) {
     link = CameraImuLink{seq.T_body_cam.topLeftCorner<3, 3>(), seq.td_s};
   }
   Tracker tracker(cam, options.tracker, link);
@@ -49,29 +56,17 @@ SequenceFrontendResult runFrontend(const io::EurocSequence& seq, const SequenceF
         if (seq.imu[next_imu++].t_ns > t_imu) break;
       }
     }
-    const auto t0 = std::chrono::steady_clock::now();
-    const cv::Mat img = readFrontendImage(im.path, cam.width(), cam.height());
-    result.read_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    result.frames.push_back(tracker.track(im.t_ns, img));
+    if (options.images) {
+      result.frames.push_back(tracker.track(im.t_ns, (*options.images)[std::size_t(k - first)]));
+    } else {
+      const auto t0 = std::chrono::steady_clock::now();
+      const cv::Mat img = readFrontendImage(im.path, cam.width(), cam.height());
+      result.read_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      result.frames.push_back(tracker.track(im.t_ns, img));
+    }
     if (options.progress) options.progress(k - first + 1, end - first);
   }
   return result;
-}
-
-std::string trackCsv(const std::vector<TrackedFrame>& frames) {
-  std::string s = "#t_ns,track_id,u,v,status\n";
-  char buf[128];
-  for (const TrackedFrame& f : frames) {
-    for (const Feature& x : f.features) {
-      std::snprintf(buf, sizeof buf, "%lld,%lld,%.4f,%.4f,0\n", (long long)f.t_ns, (long long)x.id, x.px.x(), x.px.y());
-      s += buf;
-    }
-    for (const RejectedObservation& x : f.rejected) {
-      std::snprintf(buf, sizeof buf, "%lld,%lld,%.4f,%.4f,1\n", (long long)f.t_ns, (long long)x.id, x.px.x(), x.px.y());
-      s += buf;
-    }
-  }
-  return s;
 }
 
 }  // namespace palsim::vio

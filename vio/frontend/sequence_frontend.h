@@ -1,6 +1,6 @@
 // The front end run over a whole EuRoC-layout sequence folder: images read and checked, the IMU
-// fed in time order for the gyro prediction, and every frame's tracks kept, plus the plain track
-// file (t_ns,track_id,u,v,status) that eval/ scores. Used by `palsim vio track` and its benchmark.
+// fed in time order for the gyro prediction, and every frame's tracks kept. Used by `palsim vio
+// track` and its benchmark (which hands the images over decoded, so that it times no I/O).
 #pragma once
 
 #include <cstdint>
@@ -19,7 +19,8 @@ struct SequenceFrontendOptions {
   TrackerOptions tracker;
   std::int64_t first_frame = 0;  ///< index into the sequence's image list
   std::int64_t end_frame = -1;   ///< one past the last frame; -1 = to the end
-  bool use_imu = true;           ///< feed the sequence's IMU (gyro prediction) when it has one
+  /// When set: the decoded images of [first_frame, end_frame), used instead of reading the files.
+  const std::vector<cv::Mat>* images = nullptr;
   /// Called after each frame with (frames done, frames total).
   std::function<void(std::int64_t, std::int64_t)> progress;
 };
@@ -34,11 +35,8 @@ struct SequenceFrontendResult {
 cv::Mat readFrontendImage(const std::string& path, int width, int height);
 
 /// Runs the tracker over seq's images [first_frame, end_frame). The calibration is seq's
-/// (FrontendError if it has none); T_body_cam and td of seq link the IMU to the camera.
+/// (FrontendError if it has none); T_body_cam and td of seq link the IMU to the camera, whose
+/// samples seed KLT when seq has them and options.tracker.predict_with_gyro is set.
 SequenceFrontendResult runFrontend(const io::EurocSequence& seq, const SequenceFrontendOptions& options);
-
-/// The track file: "#t_ns,track_id,u,v,status" then one line per observation, status 0 = kept,
-/// 1 = removed by RANSAC at that frame. Pixels with 4 decimals (1e-4 px).
-std::string trackCsv(const std::vector<TrackedFrame>& frames);
 
 }  // namespace palsim::vio
