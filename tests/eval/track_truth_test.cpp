@@ -38,22 +38,8 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Half-resolution PAL (640 x 480, the same lens and band): a quarter of the rendering cost.
-void writeHalfPal(const fs::path& path) {
-  const io::Calibration full = io::readCalibration(PALSIM_SOURCE_DIR "/config/calib/pal_camodocal.yaml");
-  const auto& m = std::get<camera::ScaramuzzaCamera<double>>(full.camera.model());
-  const double s = 0.5;
-  camera::ScaramuzzaCamera<double>::VecX poly = m.poly();
-  for (int i = 0; i < poly.size(); ++i) poly(i) *= std::pow(s, 1 - i);  // sensor coordinates scale by s
-  camera::ScaramuzzaCamera<double> half(640, 480, poly, {}, 1, 0, 0, m.cx() * s, m.cy() * s);
-  io::Calibration c;
-  c.camera = camera::Camera(half);
-  c.camera_name = "pal_half";
-  c.mask = io::AnnularMask{m.cx() * s, m.cy() * s, full.mask->min_r * s, full.mask->max_r * s};
-  io::applyAnnularMask(&c.camera, *c.mask);
-  io::writeCamodocalYaml(c, path.string());
-}
-
+// The sequences use the shipped half-resolution PAL (config/calib/pal_640x480_camodocal.yaml, the
+// same lens and band at 640 x 480): a quarter of the rendering cost.
 // 1.2 s of fast motion, 10 Hz, 1 spp, small textures: 12 frames.
 const char* kConfig = R"(name: eval_tracks
 seed: 7
@@ -73,7 +59,8 @@ camera:
 
 sequence::SequenceConfig makeSequence(const fs::path& root, const std::string& config_text, const fs::path& out,
                                       const sequence::ConfigOverrides& ov = {}) {
-  writeHalfPal(root / "pal_half.yaml");
+  fs::copy_file(PALSIM_SOURCE_DIR "/config/calib/pal_640x480_camodocal.yaml", root / "pal_half.yaml",
+                fs::copy_options::overwrite_existing);
   std::ofstream(root / "config.yaml") << config_text;
   sequence::SequenceConfig c = sequence::loadSequenceConfig((root / "config.yaml").string(), PALSIM_SOURCE_DIR, ov);
   sequence::GenerateOptions o;
