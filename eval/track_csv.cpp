@@ -1,4 +1,5 @@
 // Track files: reading with located errors, writing atomically (format in track_score.h).
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -67,12 +68,12 @@ std::vector<TrackObservation> readTracks(const std::string& path, const Sequence
     if (!parseFinite(fields[2], &o.px.x())) fail("u: expected a finite number [px], got '" + fields[2] + "'");
     if (!parseFinite(fields[3], &o.px.y())) fail("v: expected a finite number [px], got '" + fields[3] + "'");
     if (fields.size() == 5) {
-      if (fields[4] == "0")
-        o.status = ObservationStatus::kKept;
-      else if (fields[4] == "1")
-        o.status = ObservationStatus::kRemoved;
-      else
-        fail("status: expected 0 (kept) or 1 (removed by outlier rejection), got '" + fields[4] + "'");
+      std::int64_t code = -1;
+      if (!parseInt64(fields[4], &code) || code < 0 || code > 99)
+        fail("status: expected 0 (kept) or 1..99 (removed by outlier rejection, the stage's code), got '" +
+             fields[4] + "'");
+      o.code = int(code);
+      o.status = code == 0 ? ObservationStatus::kKept : ObservationStatus::kRemoved;
     }
     if (truth && !truth->frameIndex(o.t_ns))
       fail("t_ns " + std::to_string(o.t_ns) + " is not the stamp of an image of " +
@@ -106,7 +107,9 @@ void writeTrackCsv(const std::string& path, const std::vector<TrackObservation>&
     s += internal::shortest(o.px.x());
     s += ',';
     s += internal::shortest(o.px.y());
-    s += o.status == ObservationStatus::kRemoved ? ",1\n" : ",0\n";
+    s += ',';
+    s += std::to_string(o.status == ObservationStatus::kRemoved ? std::max(o.code, 1) : 0);
+    s += '\n';
   }
   internal::writeFileAtomic(path, s);
 }

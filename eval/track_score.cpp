@@ -178,6 +178,12 @@ TrackScore scoreTracks(const SequenceTruth& truth, const std::vector<TrackObserv
           ++s.scored_removed;
           ++fs.scored_removed;
           if (outlier) ++removed_scored_outliers;
+          const int code = std::max(so.obs.code, 1);
+          auto it = std::lower_bound(s.removed_by_code.begin(), s.removed_by_code.end(), code,
+                                     [](const TrackScore::RemovedByCode& r, int c) { return r.code < c; });
+          if (it == s.removed_by_code.end() || it->code != code) it = s.removed_by_code.insert(it, {code, 0, 0});
+          ++it->scored_removed;
+          it->true_outliers_removed += outlier;
         }
         break;
       }
@@ -264,6 +270,10 @@ std::string TrackScore::table() const {
       "(scored, kept + removed)");
   row("outlier rejection recall [%]", fmt(ransac_recall_pct, 2), "(true outliers removed)");
   row("outlier rejection precision [%]", fmt(ransac_precision_pct, 2), "(removed that are true outliers)");
+  for (const RemovedByCode& r : removed_by_code)
+    row("  removed with status " + std::to_string(r.code) + ": outliers / all",
+        n(r.true_outliers_removed) + " / " + n(r.scored_removed),
+        "(recall share " + fmt(true_outliers > 0 ? 100.0 * double(r.true_outliers_removed) / double(true_outliers) : NAN, 2) + " %)");
   row("track length median / p90 / max", fmt(length_median, 0) + " / " + fmt(length_p90, 0) + " / " + n(length_max),
       "(kept observations per track)");
   const std::vector<int>& e = options.length_histogram_edges;
@@ -284,7 +294,7 @@ void writeScoredTracksCsv(const std::string& path, const TrackScore& score) {
   s.reserve(s.size() + score.scored.size() * 96);
   for (const ScoredObservation& so : score.scored) {
     s += std::to_string(so.obs.t_ns) + ',' + std::to_string(so.obs.track_id) + ',' + internal::shortest(so.obs.px.x()) +
-         ',' + internal::shortest(so.obs.px.y()) + ',' + (so.obs.status == ObservationStatus::kRemoved ? "1" : "0") +
+         ',' + internal::shortest(so.obs.px.y()) + ',' + std::to_string(so.obs.status == ObservationStatus::kRemoved ? std::max(so.obs.code, 1) : 0) +
          ',' + internal::shortest(so.true_px.x()) + ',' + internal::shortest(so.true_px.y()) + ',' +
          internal::shortest(so.err_px) + ',' + toString(so.truth) + '\n';
   }

@@ -6,9 +6,11 @@
 //   t_ns      int64: the camera-clock stamp of the image (a stamp of mav0/cam0/data.csv)
 //   track_id  int64: the feature's id, the same in every frame it is tracked through
 //   u, v      pixel position (OpenCV convention: (0, 0) is the centre of the top-left pixel)
-//   status    optional: 0 = kept (default), 1 = removed at this frame by the front end's outlier
-//             rejection (RANSAC). Front ends write rejected observations too, so that the rejection's
-//             recall can be measured.
+//   status    optional integer 0..99: 0 = kept (default); >= 1 = removed at this frame by the front
+//             end's outlier rejection, the value naming the stage that removed it (the front end's own
+//             codes; 1 when it has one stage). Front ends write rejected observations too, at the
+//             position the rejecting stage was given, so that the rejection's recall can be measured
+//             (overall and per code).
 // A track may skip frames; a (t_ns, track_id) pair appears at most once; an id is never reused for
 // another feature (a track's earliest observation defines what it tracks).
 //
@@ -61,6 +63,7 @@ struct TrackObservation {
   Eigen::Vector2d px = Eigen::Vector2d::Zero();  ///< pixel (OpenCV convention)
   ObservationStatus status = ObservationStatus::kKept;
   int line = 0;  ///< line in the file it was read from (0: not from a file); used in messages
+  int code = 0;  ///< the status column: 0 kept, >= 1 the rejecting stage's code (kRemoved)
 };
 
 /// Reads a track file (format at the top). Throws TrackFileError "FILE: line N: ..." for a wrong
@@ -143,6 +146,12 @@ struct TrackScore {
   std::size_t true_outliers_removed = 0;  ///< ... of which removed
   double ransac_recall_pct = std::numeric_limits<double>::quiet_NaN();     ///< removed / true outliers
   double ransac_precision_pct = std::numeric_limits<double>::quiet_NaN();  ///< true outliers / removed (scored)
+  /// Per status code of the removed observations: {code, removed scored, of which true outliers}.
+  struct RemovedByCode {
+    int code = 0;
+    std::size_t scored_removed = 0, true_outliers_removed = 0;
+  };
+  std::vector<RemovedByCode> removed_by_code;  ///< ascending code
 
   // Track length = the number of KEPT observations of a track (the first included).
   double length_median = std::numeric_limits<double>::quiet_NaN();

@@ -140,7 +140,7 @@ std::vector<eval::TrackObservation> observationsOf(const std::vector<vio::Tracke
   for (const vio::TrackedFrame& f : frames) {
     for (const vio::Feature& x : f.features) obs.push_back({f.t_ns, x.id, x.px, eval::ObservationStatus::kKept, 0});
     for (const vio::RejectedObservation& x : f.rejected)
-      obs.push_back({f.t_ns, x.id, x.px, eval::ObservationStatus::kRemoved, 0});
+      obs.push_back({f.t_ns, x.id, x.px, eval::ObservationStatus::kRemoved, 0, int(x.stage)});
   }
   return obs;
 }
@@ -211,7 +211,8 @@ void runTrack(const TrackCliOptions& o) {
     for (const vio::TrackedFrame& f : frames) {
       lk += f.lost_klt;
       lr += f.lost_ref;
-      rj += double(f.rejected.size());
+      for (const vio::RejectedObservation& x : f.rejected)
+        rj += x.stage == vio::RejectionStage::kRansacFrame || x.stage == vio::RejectionStage::kRansacWindow;
       rw += f.rejected_window;
       rd += f.rejected_depth;
       nn += f.num_new;
@@ -219,7 +220,7 @@ void runTrack(const TrackCliOptions& o) {
     const double nf = double(std::max<std::size_t>(frames.size(), 1));
     std::printf("per frame: %.1f new, %.2f lost in KLT / fb / band, %.2f ended by the reference patch, %.2f removed by "
                 "RANSAC (%.2f of them over the wider baselines) and %.2f by the three-view depth check\n",
-                nn / nf, lk / nf, lr / nf, rj / nf - rd / nf, rw / nf, rd / nf);
+                nn / nf, lk / nf, lr / nf, rj / nf, rw / nf, rd / nf);
     if (!o.out.empty()) eval::writeTrackCsv(o.out, observationsOf(frames));
   }
   // Scoring against the ground truth, when the sequence has it.

@@ -500,6 +500,8 @@ TEST_F(TrackTruth, OutlierRejectionRecallAndPrecisionAreExact) {
     if (it->second == 'A' || it->second == 'B') o.px += Eigen::Vector2d(3.0, 4.0);  // 5 px
     if (it->second == 'D') o.px += Eigen::Vector2d(0.0, 2.0);
     if (it->second == 'B' || it->second == 'C') o.status = eval::ObservationStatus::kRemoved;
+    // B (5 px, removed) split between two stage codes: codes 3 and 7 (C: no code, counts as 1).
+    if (it->second == 'B') o.code = (o.track_id % 2) ? 3 : 7;
   }
   const eval::TrackScore s = eval::scoreTracks(*truth_, obs);
   ASSERT_EQ(score_.over_coarse_pct, 0.0);  // the clean run has no error above 1 px
@@ -512,6 +514,16 @@ TEST_F(TrackTruth, OutlierRejectionRecallAndPrecisionAreExact) {
   EXPECT_DOUBLE_EQ(s.ransac_precision_pct, 100.0 * 20 / 30);
   EXPECT_DOUBLE_EQ(s.outliers_kept_pct, 100.0 * 30 / double(s.scored_kept));
   EXPECT_DOUBLE_EQ(s.over_coarse_pct, 100.0 * 45 / double(s.scored_kept));
+  // Per stage code: C (10, none an outlier) under 1, B's 20 outliers under 3 and 7.
+  ASSERT_EQ(s.removed_by_code.size(), 3u);
+  EXPECT_EQ(s.removed_by_code[0].code, 1);
+  EXPECT_EQ(s.removed_by_code[0].scored_removed, 10u);
+  EXPECT_EQ(s.removed_by_code[0].true_outliers_removed, 0u);
+  EXPECT_EQ(s.removed_by_code[1].code, 3);
+  EXPECT_EQ(s.removed_by_code[2].code, 7);
+  EXPECT_EQ(s.removed_by_code[1].true_outliers_removed + s.removed_by_code[2].true_outliers_removed, 20u);
+  EXPECT_EQ(s.removed_by_code[1].scored_removed, s.removed_by_code[1].true_outliers_removed);
+  EXPECT_NE(s.table().find("removed with status 3"), std::string::npos);
   // The summary line carries them.
   const std::string line = s.summaryLine();
   EXPECT_NE(line.find("ransac_recall_pct=40.00"), std::string::npos) << line;
@@ -697,7 +709,9 @@ TEST_F(TrackTruth, BadTrackFilesNameFileAndLine) {
       {t0 + ",1,10,nan\n", "line 1: v: expected a finite number"},
       {"\n" + t0 + ",1,10\n", "line 2: expected 4 or 5 comma-separated columns"},
       {t0 + ",1,10,10,0,5\n", "line 1: expected 4 or 5"},
-      {t0 + ",1,10,10,2\n", "line 1: status: expected 0 (kept) or 1"},
+      {t0 + ",1,10,10,100\n", "line 1: status: expected 0 (kept) or 1..99"},
+      {t0 + ",1,10,10,-1\n", "line 1: status: expected 0 (kept) or 1..99"},
+      {t0 + ",1,10,10,1.5\n", "line 1: status: expected 0 (kept) or 1..99"},
       {t0 + ",1,10,10,\n", "line 1: status"},
       {t0 + ".5,1,10,10\n", "line 1: t_ns: expected an integer"},
       {t0 + ",x,10,10\n", "line 1: track_id: expected an integer"},
@@ -737,7 +751,8 @@ TEST_F(TrackTruth, TrackCsvRoundTrips) {
   for (int i = 0; i < 500; ++i)
     obs.push_back({oracle_->stamps[std::size_t(i) % oracle_->stamps.size()], std::int64_t(i / 3) - 5,
                    Eigen::Vector2d(640 * next() - 0.5, 480 * next() - 0.5),
-                   i % 4 == 0 ? eval::ObservationStatus::kRemoved : eval::ObservationStatus::kKept, 0});
+                   i % 4 == 0 ? eval::ObservationStatus::kRemoved : eval::ObservationStatus::kKept, 0,
+                   i % 4 == 0 ? 1 + (i / 4) % 5 : 0});
   const std::string path = (root_ / "roundtrip.csv").string();
   eval::writeTrackCsv(path, obs);
   EXPECT_FALSE(fs::exists(path + ".tmp"));
@@ -748,6 +763,7 @@ TEST_F(TrackTruth, TrackCsvRoundTrips) {
     EXPECT_EQ(back[i].track_id, obs[i].track_id);
     EXPECT_EQ(back[i].px, obs[i].px);  // bit-exact
     EXPECT_EQ(back[i].status, obs[i].status);
+    EXPECT_EQ(back[i].code, obs[i].code);
     EXPECT_EQ(back[i].line, int(i) + 2);
   }
   const std::string t0 = std::to_string(oracle_->stamps[0]);

@@ -71,7 +71,8 @@ std::string dump(const std::vector<vio::TrackedFrame>& frames) {
       s += buf;
     }
     for (const vio::RejectedObservation& x : f.rejected) {
-      std::snprintf(buf, sizeof buf, "%lld %lld %a %a removed\n", (long long)f.t_ns, (long long)x.id, x.px.x(), x.px.y());
+      std::snprintf(buf, sizeof buf, "%lld %lld %a %a removed %d\n", (long long)f.t_ns, (long long)x.id, x.px.x(), x.px.y(),
+                    int(x.stage));
       s += buf;
     }
   }

@@ -237,6 +237,10 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
       if (!st[i] || !st_back[i] || double(d.x) * d.x + double(d.y) * d.y > fb2 || !inMask(p1[i]) ||
           !camera_.unproject(Eigen::Vector2d(p1[i].x, p1[i].y), &f)) {
         ++out.lost_klt;
+        // KLT converged to a position that the checks then discarded: an outlier candidate the
+        // rejection removed (a failed KLT has no position to report).
+        if (st[i] && std::isfinite(p1[i].x) && std::isfinite(p1[i].y))
+          out.rejected.push_back({tracks_[i].id, Eigen::Vector2d(p1[i].x, p1[i].y), RejectionStage::kKlt});
         continue;
       }
       f_prev.push_back(tracks_[i].bearing);
@@ -265,7 +269,8 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
     for (std::size_t i = 0; i < idx.size(); ++i) {
       if (rp.inliers[i]) continue;
       Track& t = survivors[idx[i]];
-      out.rejected.push_back({t.id, Eigen::Vector2d(t.px.x, t.px.y)});
+      out.rejected.push_back(
+          {t.id, Eigen::Vector2d(t.px.x, t.px.y), window ? RejectionStage::kRansacWindow : RejectionStage::kRansacFrame});
       out.rejected_window += window;
       t.age = -1;  // marked for removal
     }
@@ -305,8 +310,11 @@ TrackedFrame Tracker::track(std::int64_t t_ns, const cv::Mat& image_in) {
     });
     for (std::size_t i = 0; i < survivors.size(); ++i)
       if (!ok[i]) {
+        // refine() leaves the track untouched when it fails: px is KLT's result.
         survivors[i].age = -1;
         ++out.lost_ref;
+        out.rejected.push_back({survivors[i].id, Eigen::Vector2d(survivors[i].px.x, survivors[i].px.y),
+                                RejectionStage::kReference});
       }
     dropMarked(&f_prev);
   }
@@ -601,7 +609,7 @@ int Tracker::depthConsistency(const std::vector<RelativePose>& window_pose, std:
   for (const Entry& x : e)
     if (std::abs(x.r - median) > options_.depth_check_sigma * x.sigma) {
       Track& t = (*tracks)[x.i];
-      out->rejected.push_back({t.id, Eigen::Vector2d(t.px.x, t.px.y)});
+      out->rejected.push_back({t.id, Eigen::Vector2d(t.px.x, t.px.y), RejectionStage::kDepth});
       t.age = -1;
       ++n;
     }

@@ -118,10 +118,22 @@ struct Feature {
   Eigen::Vector3d bearing_velocity = Eigen::Vector3d::Zero();
 };
 
-/// An observation the tracker computed and then discarded as an outlier.
+/// The stage of the outlier rejection that discarded an observation. The values are the status
+/// codes of the track files `palsim vio track` writes (eval reports recall per code).
+enum class RejectionStage : int {
+  kRansacFrame = 1,   ///< frame-to-frame RANSAC on bearings
+  kRansacWindow = 2,  ///< wide-baseline RANSAC over ransac_window_frames
+  kDepth = 3,         ///< three-view depth consistency
+  kKlt = 4,           ///< KLT converged but failed the forward-backward check or left the band
+  kReference = 5,     ///< failed the refinement against the track's reference patch
+};
+
+/// An observation the tracker computed and then discarded as an outlier, at the position the stage
+/// that discarded it was given (KLT's result for kKlt and kReference).
 struct RejectedObservation {
   std::int64_t id = 0;
   Eigen::Vector2d px = Eigen::Vector2d::Zero();
+  RejectionStage stage = RejectionStage::kRansacFrame;
 };
 
 struct FrontendTiming {
@@ -131,11 +143,11 @@ struct FrontendTiming {
 struct TrackedFrame {
   std::int64_t t_ns = 0;
   std::vector<Feature> features;             ///< tracked ones first (by id), then the new ones
-  std::vector<RejectedObservation> rejected; ///< removed by RANSAC at this frame
+  std::vector<RejectedObservation> rejected; ///< removed by the outlier rejection at this frame
   int num_tracked = 0;      ///< features carried over from the previous frame
   int num_new = 0;          ///< detected in this frame
-  int lost_klt = 0;         ///< KLT failure, forward-backward check, left the band
-  int lost_ref = 0;         ///< ended by the reference-patch refinement (appearance changed)
+  int lost_klt = 0;         ///< KLT failure, forward-backward check, left the band (the last two in `rejected`)
+  int lost_ref = 0;         ///< ended by the reference-patch refinement (in `rejected`)
   int rejected_window = 0;  ///< of `rejected`, removed by the wide-baseline RANSAC
   int rejected_depth = 0;   ///< of `rejected`, removed by the three-view depth consistency
   bool ransac_ran = false;
