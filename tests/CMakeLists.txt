@@ -62,6 +62,12 @@ palsim_add_test(vio_frontend_tests SOURCES vio/frontend_test.cpp
 # vio/geometry: relative / absolute pose, triangulation, tangent basis, parallax on unit bearings
 # (z < 0 included); palsim_io for the built-in PAL calibration that sets the test noise.
 palsim_add_test(vio_geometry_tests SOURCES vio/geometry_test.cpp DEPS palsim_vio_geometry palsim_io)
+
+# vio/init: SfM on bearings + visual-inertial alignment against the exact truth of a synthetic
+# window (trajectories/ spline, sim/imu at 200 Hz, vio/imu pre-integration); z < 0 scenes, failures,
+# determinism, options.
+palsim_add_test(vio_init_tests SOURCES vio/init_test.cpp
+                DEPS palsim_vio_init palsim_vio_geometry palsim_vio_imu palsim_imu palsim_trajectories)
 # Timing at front-end sizes (run by hand; not a ctest).
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
@@ -69,6 +75,17 @@ if(benchmark_FOUND)
   set_target_properties(vio_geometry_benchmark PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_include_directories(vio_geometry_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(vio_geometry_benchmark PRIVATE palsim_build_flags palsim_vio_geometry benchmark::benchmark)
+endif()
+
+# vio/imu: pre-integration against a noise-free palsim trajectory (second-order convergence), bias and
+# factor Jacobians against numeric twins, covariance against Monte Carlo streams of the IMU simulator.
+palsim_add_test(vio_imu_tests SOURCES vio/imu_test.cpp
+                DEPS palsim_vio_imu palsim_imu palsim_trajectories)
+if(benchmark_FOUND)
+  add_executable(vio_imu_benchmark vio/imu_benchmark.cpp)
+  set_target_properties(vio_imu_benchmark PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_include_directories(vio_imu_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(vio_imu_benchmark PRIVATE palsim_build_flags palsim_vio_imu benchmark::benchmark)
 endif()
 
 # eval: ground truth of feature tracks (world points from range maps, true pixels, occlusion, depth
@@ -80,3 +97,16 @@ palsim_add_test(eval_tests SOURCES eval/track_truth_test.cpp
 # `palsim vio track` through the real binary: scored line, re-scoring its own file, overlays, band, errors.
 palsim_add_test(vio_cli_tests SOURCES cli/vio_cli_test.cpp)
 add_dependencies(vio_cli_tests palsim)
+
+# vio/backend: marginalization prior (exact on linear problems, consistent on the pose manifold) and the
+# tangent-plane bearing factor (zero at truth, the angle, the time offset, Jacobians vs numeric).
+palsim_add_test(vio_backend_tests SOURCES vio/backend_test.cpp DEPS palsim_vio_backend)
+
+# eval/vio_report: the VIO run report against an analytic truth with known perturbations (scale,
+# roll, biases, world offset, late start, failure); located errors of bad run files; atomic folder.
+palsim_add_test(vio_report_tests SOURCES eval/vio_report_test.cpp DEPS palsim_eval palsim_trajectories)
+
+# The VIO end to end on a short rendered sequence: bounds against ground truth, determinism over
+# thread counts, and broken conventions (td sign, T_body_cam inverted, gravity sign) shown to fail.
+palsim_add_test(vio_estimator_tests SOURCES vio/estimator_test.cpp
+                DEPS palsim_vio_estimator palsim_sequence palsim_io palsim_trajectories opencv_core)

@@ -7,6 +7,7 @@
 #include "tools/bag_command.h"
 #include "tools/camera_command.h"
 #include "tools/eval_command.h"
+#include "tools/eval_vio_command.h"
 #include "tools/generate_command.h"
 #include "tools/render_command.h"
 #include "tools/vio_command.h"
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   palsim::cli::addCameraCommand(app);
   palsim::cli::addEvalCommand(app);
+  palsim::cli::addEvalVioCommand(app);
   palsim::cli::addRenderCommands(app);
   palsim::cli::addGenerateCommand(app);
   palsim::cli::addBagCommand(app);

@@ -2,6 +2,8 @@
 // ground truth and the scores are eval/; this file parses options, prints and writes files.
 #include "tools/vio_command.h"
 
+#include "tools/vio_run.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -309,8 +311,8 @@ void addFrontendOptions(CLI::App* c, FrontendCliOptions* o) {
 }  // namespace
 
 void addVioCommands(CLI::App& app) {
-  auto* vio = app.add_subcommand("vio", "The in-tree VIO (front end so far)");
-  vio->require_subcommand(1);
+  auto* vio = app.add_subcommand("vio",
+                                 "The in-tree VIO: `palsim vio SEQ` runs the estimator, `palsim vio track SEQ` the front end alone");
   auto o = std::make_shared<TrackCliOptions>();
   auto* t = vio->add_subcommand("track",
                                 "Run the front end over a sequence (EuRoC layout) and, when it has palsim's ground "
@@ -333,6 +335,7 @@ void addVioCommands(CLI::App& app) {
   bf->add_option("--frames", b->frames, "Frames to run")->capture_default_str();
   addFrontendOptions(bf, &b->fe);
   bf->callback([b] { runBenchFrontend(*b); });
+  addVioRun(app, vio);
 }
 
 }  // namespace palsim::cli

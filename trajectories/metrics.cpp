@@ -1,4 +1,4 @@
-// Association, alignment, ATE and RPE (metrics.h).
+// Clock shift, association, alignment, ATE and RPE (metrics.h).
 #include "trajectories/metrics.h"
 
 #include <Eigen/Geometry>
@@ -75,12 +75,14 @@ SimilarityTransform alignUmeyama(const Eigen::Matrix3Xd& p_gt, const Eigen::Matr
   return S;
 }
 
-/// RPE at nominal length d over matched pose lists of equal size, cum[k] = gt path distance to k.
+/// RPE at nominal length d = fraction * total_length_m over matched pose lists of equal size,
+/// cum[k] = matched gt path distance to k. The pair errors are appended to *trans / *rot too.
 RpeLength rpeAtLength(const PoseList& gt, const PoseList& est, const std::vector<double>& cum,
-                      double fraction, double tolerance) {
+                      double fraction, double total_length_m, double tolerance,
+                      std::vector<double>* pooled_trans, std::vector<double>* pooled_rot) {
   RpeLength out;
   out.fraction = fraction;
-  out.length_m = fraction * cum.back();
+  out.length_m = fraction * total_length_m;
   const double d = out.length_m;
   std::vector<double> trans, rot;
   if (d > 0) {
@@ -101,6 +103,8 @@ RpeLength rpeAtLength(const PoseList& gt, const PoseList& est, const std::vector
       rot.push_back(rotationAngle(R_E) * 180.0 / std::numbers::pi / d_ij);
     }
   }
+  pooled_trans->insert(pooled_trans->end(), trans.begin(), trans.end());
+  pooled_rot->insert(pooled_rot->end(), rot.begin(), rot.end());
   out.trans_pct = errorStats(std::move(trans));
   out.rot_deg_per_m = errorStats(std::move(rot));
   return out;
@@ -139,6 +143,11 @@ void EvalOptions::validate() const {
   }
   if (!(rpe_tolerance > 0 && rpe_tolerance < 1)) {
     throw std::invalid_argument("rpe_tolerance: expected in (0, 1), got " + std::to_string(rpe_tolerance));
+  }
+  constexpr std::int64_t kMaxOffsetNs = 1'000'000'000'000'000;
+  if (est_time_offset_ns > kMaxOffsetNs || est_time_offset_ns < -kMaxOffsetNs) {
+    throw std::invalid_argument("est_time_offset_ns: expected |offset| <= 1e15 ns, got " +
+                                std::to_string(est_time_offset_ns));
   }
 }
 
@@ -219,10 +228,33 @@ ErrorStats errorStats(std::vector<double> errors) {
   return s;
 }
 
-EvalResult evaluate(const PoseList& gt, const PoseList& est, const EvalOptions& options) {
+double pathLength(const PoseList& poses) {
+  double length = 0;
+  for (std::size_t k = 1; k < poses.size(); ++k)
+    length += (poses[k].p_world_body - poses[k - 1].p_world_body).norm();
+  return length;
+}
+
+EvalResult evaluate(const PoseList& gt, const PoseList& est_in, const EvalOptions& options) {
   options.validate();
   EvalResult r;
   r.align = options.align;
+  r.est_time_offset_ns = options.est_time_offset_ns;
+  // Step 0: the estimate on the ground truth's clock (a copy only when it moves).
+  PoseList shifted;
+  if (options.est_time_offset_ns != 0) {
+    shifted = est_in;
+    for (TimedPose& p : shifted) {
+      const std::int64_t offset = options.est_time_offset_ns;
+      if ((offset > 0 && p.t_ns > std::numeric_limits<std::int64_t>::max() - offset) ||
+          (offset < 0 && p.t_ns < std::numeric_limits<std::int64_t>::min() - offset))
+        throw TrajectoryError("estimated trajectory: stamp " + std::to_string(p.t_ns) + " ns shifted by " +
+                              std::to_string(options.est_time_offset_ns) +
+                              " ns leaves the int64 nanosecond range");
+      p.t_ns += options.est_time_offset_ns;
+    }
+  }
+  const PoseList& est = options.est_time_offset_ns != 0 ? shifted : est_in;
   r.matches = associate(gt, est, options.max_dt_ns);
   const std::size_t n = r.matches.size();
   if (n < 3) {
@@ -250,25 +282,33 @@ EvalResult evaluate(const PoseList& gt, const PoseList& est, const EvalOptions& 
   }
   r.ate_m = errorStats(r.ate_errors_m);
 
+  // Step 4: lengths from the whole ground truth, pairs along the matched part.
   std::vector<double> cum(n, 0.0);
   for (std::size_t k = 1; k < n; ++k)
     cum[k] = cum[k - 1] + (r.gt_matched[k].p_world_body - r.gt_matched[k - 1].p_world_body).norm();
-  r.gt_path_length_m = cum.back();
+  r.matched_gt_path_length_m = cum.back();
+  r.gt_path_length_m = pathLength(gt);
 
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> pooled_t, pooled_r;
   double sum_t = 0, sum_r = 0;
   int lengths_with_pairs = 0;
   for (const double fraction : options.rpe_fractions) {
-    r.rpe.push_back(rpeAtLength(r.gt_matched, r.est_aligned, cum, fraction, options.rpe_tolerance));
+    r.rpe.push_back(rpeAtLength(r.gt_matched, r.est_aligned, cum, fraction, r.gt_path_length_m,
+                                options.rpe_tolerance, &pooled_t, &pooled_r));
     if (r.rpe.back().trans_pct.count > 0) {
       sum_t += r.rpe.back().trans_pct.mean;
       sum_r += r.rpe.back().rot_deg_per_m.mean;
       ++lengths_with_pairs;
     }
   }
-  r.rpe_t_pct =
-      lengths_with_pairs > 0 ? sum_t / lengths_with_pairs : std::numeric_limits<double>::quiet_NaN();
-  r.rpe_r_deg_per_m =
-      lengths_with_pairs > 0 ? sum_r / lengths_with_pairs : std::numeric_limits<double>::quiet_NaN();
+  r.rpe_pooled_trans_pct = errorStats(std::move(pooled_t));
+  r.rpe_pooled_rot_deg_per_m = errorStats(std::move(pooled_r));
+  const bool any_pair = r.rpe_pooled_trans_pct.count > 0;
+  r.rpe_t_pct = any_pair ? r.rpe_pooled_trans_pct.mean : kNaN;
+  r.rpe_r_deg_per_m = any_pair ? r.rpe_pooled_rot_deg_per_m.mean : kNaN;
+  r.rpe_t_pct_length_mean = lengths_with_pairs > 0 ? sum_t / lengths_with_pairs : kNaN;
+  r.rpe_r_deg_per_m_length_mean = lengths_with_pairs > 0 ? sum_r / lengths_with_pairs : kNaN;
   return r;
 }
 

@@ -1,8 +1,6 @@
 // End-to-end tests of `palsim eval` through the real binary (PALSIM_BIN).
 #include <gtest/gtest.h>
 
-#include "tests/cli/cli_run.h"
-
 #include <Eigen/Geometry>
 #include <array>
 #include <cmath>
@@ -14,6 +12,8 @@
 #include <sstream>
 #include <string>
 
+#include "tests/cli/cli_run.h"
+#include "tests/eval/synthetic_vio_run.h"
 #include "trajectories/trajectory_io.h"
 
 namespace {
@@ -71,7 +71,8 @@ class EvalCli : public ::testing::Test {
 TEST_F(EvalCli, HelpNamesTheOptions) {
   const CliRun r = palsim("eval --help");
   EXPECT_EQ(r.exit_code, 0) << r.out;
-  for (const char* key : {"GT", "EST", "--align", "posyaw", "sim3", "--json", "--plot", "--max-dt"})
+  for (const char* key : {"GT", "EST", "--align", "posyaw", "sim3", "--json", "--plot", "--max-dt",
+                          "--est-clock", "camera", "--td"})
     EXPECT_NE(r.out.find(key), std::string::npos) << key;
 }
 
@@ -80,7 +81,8 @@ TEST_F(EvalCli, AFileAgainstItselfIsExactlyZero) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_EQ(lastLine(r.out), "ATE_m=0 RPEt_pct=0 RPEr_deg_per_m=0") << r.out;
   for (const char* key :
-       {"matched poses     800", "posyaw", "ATE [m]", "RPEt [%]", "RPEr [deg/m]", "10.0 %", "50.0 %"})
+       {"matched poses     800", "posyaw", "ATE [m]", "RPEt [%]", "RPEr [deg/m]", "10.0 %", "50.0 %",
+        "all pairs pooled", "mean of the per-length means", "estimate clock    imu"})
     EXPECT_NE(r.out.find(key), std::string::npos) << key << "\n" << r.out;
 }
 
@@ -132,6 +134,16 @@ TEST_F(EvalCli, JsonAndPlot) {
   EXPECT_EQ(j.at("summary").at("ATE_m").get<double>(), j.at("ate_m").at("rmse").get<double>());
   EXPECT_NEAR(j.at("summary").at("ATE_m").get<double>(), s[0], 1e-5 * std::abs(s[0]));
   EXPECT_NEAR(j.at("rpe_t_pct").get<double>(), s[1], 1e-5 * std::abs(s[1]) + 1e-12);
+  // The headline is the pooled mean; the mean of the per-length means is kept beside it.
+  EXPECT_EQ(j.at("rpe_t_pct").get<double>(), j.at("rpe_pooled").at("trans_pct").at("mean").get<double>());
+  std::size_t pairs = 0;
+  for (const auto& row : j.at("rpe")) pairs += row.at("count").get<std::size_t>();
+  EXPECT_EQ(j.at("rpe_pooled").at("trans_pct").at("count").get<std::size_t>(), pairs);
+  EXPECT_TRUE(j.contains("rpe_t_pct_length_mean"));
+  EXPECT_TRUE(j.contains("rpe_r_deg_per_m_length_mean"));
+  EXPECT_EQ(j.at("est_clock"), "imu");
+  EXPECT_EQ(j.at("est_time_offset_s").get<double>(), 0.0);
+  EXPECT_EQ(j.at("gt_path_length_m").get<double>(), j.at("matched_gt_path_length_m").get<double>());
   std::ifstream p(png, std::ios::binary);
   std::array<char, 8> magic{};
   p.read(magic.data(), magic.size());
@@ -181,6 +193,83 @@ TEST_F(EvalCli, MaxDtWidensTheAssociation) {
   EXPECT_NE(wide.out.find("matched poses     800"), std::string::npos) << wide.out;
 }
 
+// A 200 Hz ground truth and a 20 Hz estimate at its exact poses, stamped on the camera clock by an
+// estimator like LF-VIO: t_cam = t_imu - td with td = -8 ms (2 ms off the 5 ms ground-truth grid).
+class EvalCliClock : public EvalCli {
+ protected:
+  void SetUp() override {
+    EvalCli::SetUp();
+    tj::PoseList gt200, cam;
+    for (int k = 0; k < 4000; ++k) {
+      const double t = 0.005 * k;
+      tj::TimedPose p;
+      p.t_ns = 1'000'000'000 + 5'000'000LL * k;
+      p.p_world_body = {2 * std::cos(0.3 * t) + 0.1 * t, 1.5 * std::sin(0.25 * t),
+                        1 + 0.3 * std::sin(0.2 * t)};
+      p.q_world_body = Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d::UnitZ()));
+      gt200.push_back(p);
+      if (k >= 200 && k % 10 == 0 && k < 3900) {
+        p.t_ns += 8'000'000;  // t_cam = t_imu - td
+        cam.push_back(p);
+      }
+    }
+    tj::writeTum(path("gt200.tum"), gt200);
+    tj::writeTum(path("cam.tum"), cam);
+    fs::create_directories(path("seq"));
+    tj::writeTum(path("seq/groundtruth.tum"), gt200);
+    std::ofstream(path("seq/sequence.yaml")) << "name: clock_test\nrig:\n  td_s: -0.008\n";
+  }
+};
+
+TEST_F(EvalCliClock, CameraClockEstimateIsShiftedByTd) {
+  // Unshifted, every pose is compared with the ground truth 10 ms later: a few mm of error.
+  const CliRun imu = palsim("eval " + path("gt200.tum") + " " + path("cam.tum"));
+  ASSERT_EQ(imu.exit_code, 0) << imu.out;
+  EXPECT_GT(summary(imu.out)[0], 1e-3) << imu.out;
+  // Shifted by --td: exact.
+  const CliRun given =
+      palsim("eval " + path("gt200.tum") + " " + path("cam.tum") + " --est-clock camera --td -0.008");
+  ASSERT_EQ(given.exit_code, 0) << given.out;
+  EXPECT_EQ(lastLine(given.out), "ATE_m=0 RPEt_pct=0 RPEr_deg_per_m=0") << given.out;
+  EXPECT_NE(given.out.find("estimate clock    camera: stamps + td = -0.008 s (--td)"), std::string::npos)
+      << given.out;
+  // td from the sequence: the folder, or its groundtruth.tum.
+  for (const std::string& gt : {path("seq"), path("seq/groundtruth.tum")}) {
+    const std::string json = path("clock.json");
+    const CliRun seq = palsim("eval " + gt + " " + path("cam.tum") + " --est-clock camera --json " + json);
+    ASSERT_EQ(seq.exit_code, 0) << seq.out;
+    EXPECT_EQ(lastLine(seq.out), "ATE_m=0 RPEt_pct=0 RPEr_deg_per_m=0") << seq.out;
+    EXPECT_NE(seq.out.find("sequence.yaml (rig.td_s)"), std::string::npos) << seq.out;
+    std::ifstream in(json);
+    const auto j = nlohmann::json::parse(in);
+    EXPECT_EQ(j.at("est_clock"), "camera");
+    EXPECT_EQ(j.at("td_s").get<double>(), -0.008);
+    EXPECT_NEAR(j.at("est_time_offset_s").get<double>(), -0.008, 1e-15);
+  }
+  // --td wins over the sequence's.
+  const CliRun wrong_td =
+      palsim("eval " + path("seq") + " " + path("cam.tum") + " --est-clock camera --td 0.002");
+  ASSERT_EQ(wrong_td.exit_code, 0) << wrong_td.out;
+  EXPECT_GT(summary(wrong_td.out)[0], 1e-3) << wrong_td.out;
+}
+
+TEST_F(EvalCliClock, CameraClockWithoutATdIsAnError) {
+  const CliRun none = palsim("eval " + path("gt200.tum") + " " + path("cam.tum") + " --est-clock camera");
+  EXPECT_EQ(none.exit_code, 1) << none.out;
+  EXPECT_NE(none.out.find("--est-clock camera: no camera-IMU offset td known for " + path("gt200.tum")),
+            std::string::npos)
+      << none.out;
+  const CliRun td_with_imu = palsim("eval " + path("gt200.tum") + " " + path("cam.tum") + " --td -0.008");
+  EXPECT_EQ(td_with_imu.exit_code, 1) << td_with_imu.out;
+  EXPECT_NE(td_with_imu.out.find("--td: only used with --est-clock camera"), std::string::npos)
+      << td_with_imu.out;
+  EXPECT_NE(palsim("eval " + path("gt200.tum") + " " + path("cam.tum") + " --est-clock image").exit_code, 0);
+  std::ofstream(path("seq/sequence.yaml")) << "rig:\n  td_s: soon\n";
+  const CliRun bad = palsim("eval " + path("seq") + " " + path("cam.tum") + " --est-clock camera");
+  EXPECT_EQ(bad.exit_code, 1) << bad.out;
+  EXPECT_NE(bad.out.find(path("seq/sequence.yaml") + ": key 'rig.td_s'"), std::string::npos) << bad.out;
+}
+
 TEST_F(EvalCli, BadInputNamesTheFileAndLeavesNoOutput) {
   std::ofstream(path("bad.tum")) << "# t tx ty tz qx qy qz qw\n1 0 0 0 0 0 0 1\n2 0 0 zero 0 0 0 1\n";
   const std::string json = path("report.json"), png = path("plot.png");
@@ -211,6 +300,72 @@ TEST_F(EvalCli, BadInputNamesTheFileAndLeavesNoOutput) {
   const CliRun neg = palsim("eval " + path("gt.tum") + " " + path("gt.tum") + " --max-dt -1");
   EXPECT_EQ(neg.exit_code, 1);
   EXPECT_NE(neg.out.find("--max-dt"), std::string::npos) << neg.out;
+}
+
+// `palsim eval-vio SEQ RUN_DIR`: a run made from an analytic truth (tests/eval/synthetic_vio_run.h)
+// with its world turned by 30 deg and shifted, which posyaw removes.
+class EvalVioCli : public EvalCli {
+ protected:
+  void SetUp() override {
+    EvalCli::SetUp();
+    palsim::testing::SyntheticTruth::write(path("vseq"));
+    run_.init_ns = palsim::testing::SyntheticTruth::firstMotionNs() + 1'800'000'000;
+    run_.R_world = Eigen::AngleAxisd(0.5236, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    run_.t_world = {1, 2, 0.3};
+    palsim::testing::SyntheticRun::write(run_, path("run"));
+  }
+  palsim::testing::RunSpec run_;
+};
+
+TEST_F(EvalVioCli, PrintsTheTableAndTheSummaryLastAndWritesTheReport) {
+  const CliRun r = palsim("eval-vio " + path("vseq") + " " + path("run"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const std::string last = lastLine(r.out);
+  EXPECT_EQ(last.rfind("ATE_m=", 0), 0u) << last;
+  const auto s = summary(r.out);
+  EXPECT_LT(s[0], 1e-9) << last;
+  EXPECT_LT(s[1], 1e-6) << last;
+  for (const char* key :
+       {" init_s=1.8 ", " grav_err_deg=", " scale_err_pct=", " inits=1 failures=0 ", " ms_total_mean="})
+    EXPECT_NE(last.find(key), std::string::npos) << key << "\n" << last;
+  for (const char* key :
+       {"initialization (init.csv)", "frames (frames.csv)", "all pairs pooled", "first motion"})
+    EXPECT_NE(r.out.find(key), std::string::npos) << key << "\n" << r.out;
+  for (const char* f : {"index.html", "report.json", "trajectory.png", "biases.png", "errors.png",
+                        "features.png", "timing.png"})
+    EXPECT_TRUE(fs::exists(path("run/report/") + f)) << f;
+  std::ifstream in(path("run/report/report.json"));
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_NEAR(j.at("summary").at("init_s").get<double>(), 1.8, 1e-12);
+  // --out elsewhere; a second run replaces the report.
+  const CliRun again = palsim("eval-vio " + path("vseq") + " " + path("run") + " --out " + path("rep"));
+  ASSERT_EQ(again.exit_code, 0) << again.out;
+  EXPECT_EQ(lastLine(again.out), last);
+  EXPECT_TRUE(fs::exists(path("rep/index.html")));
+  EXPECT_EQ(palsim("eval-vio " + path("vseq") + " " + path("run") + " --out " + path("rep")).exit_code, 0);
+  for (const auto& e : fs::directory_iterator(dir_))  // no temporary or previous report left beside it
+    EXPECT_TRUE(e.path().filename() == "rep" || e.path().filename().string().rfind("rep.", 0) != 0)
+        << e.path();
+}
+
+TEST_F(EvalVioCli, BadRunFileNamesItsLineAndWritesNothing) {
+  std::ofstream(path("run/frames.csv"), std::ios::app) << "1,2,3\n";
+  const CliRun r = palsim("eval-vio " + path("vseq") + " " + path("run"));
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("palsim: error: " + path("run/frames.csv") + ": line "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("expected 20 comma-separated columns"), std::string::npos) << r.out;
+  for (const auto& e : fs::directory_iterator(path("run")))
+    EXPECT_NE(e.path().filename().string().rfind("report", 0), 0u) << e.path();
+  // --out at a folder that is not a report: refused, untouched.
+  palsim::testing::SyntheticRun::write(run_, path("run"));
+  const CliRun refuse = palsim("eval-vio " + path("vseq") + " " + path("run") + " --out " + path("vseq"));
+  EXPECT_EQ(refuse.exit_code, 1) << refuse.out;
+  EXPECT_NE(refuse.out.find("is not a report folder"), std::string::npos) << refuse.out;
+  EXPECT_TRUE(fs::exists(path("vseq/groundtruth.tum")));
+  const CliRun help = palsim("eval-vio --help");
+  EXPECT_EQ(help.exit_code, 0);
+  for (const char* key : {"SEQ", "RUN_DIR", "--out", "--max-dt"})
+    EXPECT_NE(help.out.find(key), std::string::npos) << key;
 }
 
 }  // namespace

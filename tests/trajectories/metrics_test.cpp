@@ -1,4 +1,4 @@
-// Known-answer tests of association, alignment, ATE and RPE (metrics.h).
+// Known-answer tests of the clock shift, association, alignment, ATE and RPE (metrics.h).
 #include "trajectories/metrics.h"
 
 #include <gtest/gtest.h>
@@ -249,8 +249,177 @@ TEST(Metrics, RpeLengthsPairsAndOverallMean) {
     sum_r += l.rot_deg_per_m.mean;
   }
   EXPECT_GT(r.rpe[0].trans_pct.mean, r.rpe[4].trans_pct.mean);  // fixed noise shrinks with d
-  EXPECT_NEAR(r.rpe_t_pct, sum_t / 5, 1e-12);
-  EXPECT_NEAR(r.rpe_r_deg_per_m, sum_r / 5, 1e-12);
+  EXPECT_NEAR(r.rpe_t_pct_length_mean, sum_t / 5, 1e-12);
+  EXPECT_NEAR(r.rpe_r_deg_per_m_length_mean, sum_r / 5, 1e-12);
+  // The headline pools every pair: the count-weighted mean of the per-length means.
+  std::size_t pairs = 0;
+  double weighted_t = 0, weighted_r = 0;
+  for (const RpeLength& l : r.rpe) {
+    pairs += l.trans_pct.count;
+    weighted_t += l.trans_pct.mean * static_cast<double>(l.trans_pct.count);
+    weighted_r += l.rot_deg_per_m.mean * static_cast<double>(l.rot_deg_per_m.count);
+  }
+  EXPECT_EQ(r.rpe_pooled_trans_pct.count, pairs);
+  EXPECT_EQ(r.rpe_pooled_rot_deg_per_m.count, pairs);
+  EXPECT_NEAR(r.rpe_t_pct, weighted_t / pairs, 1e-12);
+  EXPECT_NEAR(r.rpe_r_deg_per_m, weighted_r / pairs, 1e-12);
+  EXPECT_EQ(r.rpe_t_pct, r.rpe_pooled_trans_pct.mean);
+  // Short lengths have more pairs and larger errors here, so pooling weighs them up.
+  EXPECT_GT(r.rpe_t_pct, r.rpe_t_pct_length_mean);
+}
+
+// A straight level path, 81 poses 0.125 m apart (L = 10 m, exact in binary), and an estimate that
+// jumps sideways by delta between poses m - 1 and m. With identical orientations t(E) is the
+// difference of the two displacements, so a pair (i, j) has |t(E)| = delta exactly when
+// i < m <= j, else 0. At length d = n s (n = 8, 16, .., 40 poses):
+//  - the exact pairs j = i + n (i <= N - n) straddle the jump for i in [m - n, m - 1]: n pairs with
+//    RPEt = 100 delta / (n s), together 100 delta / s, the same for every length;
+//  - start poses with less than d of path left pair with the last pose while its distance is
+//    within the tolerance, (N - i) s >= (1 - tol) d; those (i > m) carry no error.
+// So length d has count_d = floor(N - (1 - tol) n) + 1 pairs and mean (100 delta / s) / count_d;
+// the pooled mean is 5 (100 delta / s) / sum(count_d), the mean of the means
+// (100 delta / s) / 5 * sum(1 / count_d). tol = 0.13 keeps (1 - tol) n off the integers.
+TEST(Metrics, PooledRpeAgainstMeanOfLengthsKnownAnswer) {
+  constexpr int N = 80, m = 40;
+  constexpr double s = 0.125, delta = 0.01, tol = 0.13;
+  PoseList gt, est;
+  for (int k = 0; k <= N; ++k) {
+    TimedPose p;
+    p.t_ns = 100'000'000LL * k;
+    p.p_world_body = {s * k, 0, 1};
+    gt.push_back(p);
+    if (k >= m) p.p_world_body.y() += delta;
+    est.push_back(p);
+  }
+  EvalOptions o = withAlign(Alignment::kNone);
+  o.rpe_tolerance = tol;
+  const EvalResult r = evaluate(gt, est, o);
+  ASSERT_EQ(r.gt_path_length_m, 10.0);
+  const double per_length_sum = 100 * delta / s;  // 8 %
+  std::size_t total = 0;
+  double inv_sum = 0;
+  for (std::size_t k = 0; k < 5; ++k) {
+    const int n = 8 * static_cast<int>(k + 1);
+    const std::size_t count = static_cast<std::size_t>(std::floor(N - (1 - tol) * n)) + 1;
+    EXPECT_EQ(r.rpe[k].trans_pct.count, count) << n;
+    EXPECT_NEAR(r.rpe[k].trans_pct.mean, per_length_sum / static_cast<double>(count), 1e-12) << n;
+    EXPECT_NEAR(r.rpe[k].trans_pct.max, 100 * delta / (n * s), 1e-12) << n;
+    EXPECT_EQ(r.rpe[k].rot_deg_per_m.max, 0.0);
+    total += count;
+    inv_sum += 1.0 / static_cast<double>(count);
+  }
+  EXPECT_EQ(total, 74u + 67u + 60u + 53u + 46u);
+  EXPECT_EQ(r.rpe_pooled_trans_pct.count, total);
+  EXPECT_NEAR(r.rpe_t_pct, 5 * per_length_sum / static_cast<double>(total), 1e-12);  // 0.13333 %
+  EXPECT_NEAR(r.rpe_t_pct_length_mean, per_length_sum / 5 * inv_sum, 1e-12);         // 0.13714 %
+  EXPECT_NEAR(r.rpe_t_pct, 0.1333333, 1e-6);
+  EXPECT_NEAR(r.rpe_t_pct_length_mean, 0.1371411, 1e-6);
+  EXPECT_EQ(r.rpe_r_deg_per_m, 0.0);
+}
+
+// rpg's rule: the lengths are fractions of the WHOLE ground truth's path, the pairs are found along
+// the matched part. An estimate that starts 40 % of the way along a straight 10 m path at constant
+// speed is scored at the same lengths as a complete one (1..5 m): a start pose pairs when at least
+// (1 - tol) d of the 6 m matched path is left. (tol = 0.13 keeps those limits off the 0.1 m grid of
+// the poses.)
+TEST(Metrics, RpeLengthsComeFromTheWholeGroundTruthWhenTheEstimateStartsLate) {
+  PoseList gt;
+  for (int k = 0; k <= 500; ++k) {
+    TimedPose p;
+    p.t_ns = 20'000'000LL * k;
+    p.p_world_body = {0.02 * k, 0, 1};  // 10 m at 1 m/s
+    gt.push_back(p);
+  }
+  // The estimate: every 5th pose from k = 200 on (t = 4 s, 40 % of the path), 3 % too large.
+  PoseList est;
+  for (int k = 200; k <= 500; k += 5) est.push_back(gt[k]);
+  est = transformed(est, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), 1.03);
+  EvalOptions o = withAlign(Alignment::kPosYaw);
+  o.rpe_tolerance = 0.13;
+  const EvalResult r = evaluate(gt, est, o);
+  EXPECT_EQ(r.matches.size(), est.size());
+  EXPECT_NEAR(r.gt_path_length_m, 10.0, 1e-9);
+  EXPECT_NEAR(r.matched_gt_path_length_m, 6.0, 1e-9);
+  ASSERT_EQ(r.rpe.size(), 5u);
+  for (const RpeLength& l : r.rpe) {
+    EXPECT_NEAR(l.length_m, l.fraction * 10.0, 1e-9);
+    // Start poses (0.1 m apart) with at least 0.87 d of the 6 m left: 6 - 0.1 i >= 0.87 d.
+    const std::size_t expected = static_cast<std::size_t>(std::floor((6.0 - 0.87 * l.length_m) / 0.1)) + 1;
+    EXPECT_EQ(l.trans_pct.count, expected) << l.fraction;
+    EXPECT_NEAR(l.trans_pct.mean, 3.0, 1e-9) << l.fraction;  // a scale error on a straight line
+  }
+  EXPECT_EQ(r.rpe[4].trans_pct.count, 17u);  // d = 5 m: start poses in the first 1.65 m of the 6
+  // Cropping the ground truth to the estimate's span changes the lengths (and with them the pairs).
+  const PoseList cropped(gt.begin() + 200, gt.end());
+  const EvalResult c = evaluate(cropped, est, o);
+  EXPECT_NEAR(c.gt_path_length_m, 6.0, 1e-9);
+  EXPECT_NEAR(c.rpe[4].length_m, 3.0, 1e-9);
+  EXPECT_GT(c.rpe[4].trans_pct.count, r.rpe[4].trans_pct.count);
+  // An estimate covering less than 0.87 of a length has no pair there; the headline pools the
+  // other lengths.
+  const PoseList tail(est.end() - 20, est.end());  // the last 1.9 m: pairs at 1 and 2 m only
+  const EvalResult t = evaluate(gt, tail, o);
+  EXPECT_GT(t.rpe[0].trans_pct.count, 0u);
+  EXPECT_EQ(t.rpe[2].trans_pct.count, 0u);
+  EXPECT_EQ(t.rpe[4].trans_pct.count, 0u);
+  EXPECT_EQ(t.rpe_pooled_trans_pct.count, t.rpe[0].trans_pct.count + t.rpe[1].trans_pct.count);
+  EXPECT_NEAR(t.rpe_t_pct, 3.0, 1e-9);
+}
+
+// An estimator that stamps poses with the image time (camera clock) is td behind the IMU clock:
+// t_imu = t_cam + td. Shifted by td it scores exactly as the IMU-stamped estimate; unshifted, every
+// pose is compared with the ground truth |td| away and the errors grow by about speed * |td|.
+TEST(Metrics, CameraClockEstimateShiftedByTdScoresAsTheImuClockedOne) {
+  const PoseList gt200 = [] {
+    PoseList g;  // wavyPath's motion at 200 Hz
+    for (int k = 0; k < 6000; ++k) {
+      const double t = 0.005 * k;
+      TimedPose p;
+      p.t_ns = 1'000'000'000 + 5'000'000LL * k;
+      p.p_world_body = {3 * std::cos(0.2 * t) + 0.05 * t, 2 * std::sin(0.3 * t),
+                        1.2 + 0.4 * std::sin(0.15 * t)};
+      p.q_world_body = rotZ(0.2 * t) * rotX(0.2 * std::cos(0.4 * t));
+      g.push_back(p);
+    }
+    return g;
+  }();
+  const std::int64_t td_ns = -10'000'000;  // -10 ms, two ground-truth steps
+  // The IMU-clocked estimate: every 10th ground-truth pose with a small, fixed perturbation.
+  PoseList est_imu;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.001, 0.001);
+  for (std::size_t k = 100; k < gt200.size() - 100; k += 10) {
+    TimedPose p = gt200[k];
+    p.p_world_body += Eigen::Vector3d(u(rng), u(rng), u(rng));
+    est_imu.push_back(p);
+  }
+  PoseList est_cam = est_imu;
+  for (TimedPose& p : est_cam) p.t_ns -= td_ns;  // t_cam = t_imu - td
+  const EvalResult imu = evaluate(gt200, est_imu);
+  EvalOptions shifted;
+  shifted.est_time_offset_ns = td_ns;
+  const EvalResult cam = evaluate(gt200, est_cam, shifted);
+  EXPECT_EQ(cam.est_time_offset_ns, td_ns);
+  ASSERT_EQ(cam.matches.size(), imu.matches.size());
+  for (std::size_t k = 0; k < cam.matches.size(); ++k) {
+    EXPECT_EQ(cam.matches[k].gt_index, imu.matches[k].gt_index);
+    EXPECT_EQ(cam.est_aligned[k].t_ns, imu.est_aligned[k].t_ns);  // on the IMU clock
+  }
+  EXPECT_EQ(cam.ate_m.rmse, imu.ate_m.rmse);
+  EXPECT_EQ(cam.rpe_t_pct, imu.rpe_t_pct);
+  EXPECT_EQ(cam.rpe_r_deg_per_m, imu.rpe_r_deg_per_m);
+  // Unshifted: matched 10 ms off, at ~0.7 m/s every pose is ~7 mm off along the path (the
+  // alignment absorbs only the part common to all), against a 1 mm perturbation.
+  const EvalResult wrong = evaluate(gt200, est_cam);
+  EXPECT_EQ(wrong.matches.size(), imu.matches.size());
+  EXPECT_LT(imu.ate_m.rmse, 1.2e-3);
+  EXPECT_GT(wrong.ate_m.rmse, imu.ate_m.rmse + 2e-3);
+  EXPECT_GT(wrong.rpe_t_pct, imu.rpe_t_pct);
+  EXPECT_GT(wrong.rpe_r_deg_per_m, imu.rpe_r_deg_per_m);
+  // The offset is validated.
+  EvalOptions huge;
+  huge.est_time_offset_ns = 2'000'000'000'000'000;
+  EXPECT_THROW(evaluate(gt200, est_cam, huge), std::invalid_argument);
 }
 
 TEST(Metrics, RpeIsUndefinedForAStandingGroundTruth) {
@@ -386,6 +555,9 @@ TEST(EvalOptionsTest, ValidateNamesTheField) {
   EXPECT_EQ(message(o).rfind("rpe_tolerance:", 0), 0u);
   o.rpe_tolerance = std::nan("");
   EXPECT_EQ(message(o).rfind("rpe_tolerance:", 0), 0u);
+  o = {};
+  o.est_time_offset_ns = -2'000'000'000'000'000;
+  EXPECT_EQ(message(o).rfind("est_time_offset_ns:", 0), 0u);
 }
 
 TEST(EvalOptionsTest, AlignmentNames) {

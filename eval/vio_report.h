@@ -1,0 +1,243 @@
+// The ground-truth report of a VIO run: the files a visual-inertial estimator writes into a run
+// folder (palsim's own `palsim vio`, or any other that writes the same formats), scored against
+// the exact ground truth of the palsim sequence it ran on. eval knows no estimator: everything
+// comes from these plain files.
+//
+// Run folder RUN (times: int64 ns; t_imu = t_image + td, DESIGN.md §2):
+//   est.tum     required. "t_s tx ty tz qx qy qz qw" (TUM order), T_world_body with world z up and
+//               gravity aligned, stamped on the IMU clock, one pose per processed camera frame once
+//               initialized; '#' lines are comments. No poses at all (never initialized) is not an
+//               error: the trajectory sections say "not available".
+//   frames.csv  optional. Header "#t_ns,t_imu_ns,status,keyframe,features,features_neg,landmarks,
+//               ms_frontend,ms_backend,ms_total,vx,vy,vz,ba_x,ba_y,ba_z,bg_x,bg_y,bg_z,td_s", one row
+//               per camera frame. Columns are found by their header name (any order); every name
+//               above is required, further columns are ignored (the format may grow). t_ns = image
+//               stamp, t_imu_ns = t_ns + td (both strictly increasing); status one of initializing,
+//               initialized (the frame at which an initialization succeeded), tracking, failed
+//               (failure detected, the estimator resets); keyframe 0/1; features = tracked features,
+//               features_neg = those of them with bearing z < 0 (0 <= features_neg <= features);
+//               landmarks = landmarks of the window with a depth; ms_* = time of the stages (>= 0 or
+//               nan); v (world, m/s), b_a (m/s^2), b_g (rad/s), td_s (s): the estimate at that frame,
+//               nan while not initialized.
+//   init.csv    optional. Header "#init,t_ns,t_imu_ns,px,py,pz,qx,qy,qz,qw,vx,vy,vz,ba_x,ba_y,ba_z,
+//               bg_x,bg_y,bg_z" (by name as above, all finite), one row per frame of an
+//               initialization window as estimated at the moment the initialization succeeded; init =
+//               0 for the first, 1, 2, ... for re-initializations after failures (each init's rows
+//               together, t_imu_ns increasing within it, inits in increasing order).
+// A bad file is an EvalError "FILE: line N: column 'c': what was expected" (or "FILE: line N: ..."
+// for a wrong column count, "FILE: ..." for a missing header or required column).
+//
+// Sequence folder SEQ: groundtruth.tum (T_world_body, 200 Hz, IMU clock; the trajectory's ground
+// truth, read as `palsim eval` reads it), mav0/state_groundtruth_estimate0/data.csv (EuRoC state:
+// p, q, v, true gyro and accelerometer biases; read with readGroundTruthStates and interpolated to
+// the instants of the estimate), and, for the td check, sequence.yaml or calib/ (sequenceTd).
+//
+// What is scored (t0 = the first ground-truth stamp: every time in the report is in seconds from it):
+//  - Trajectory: trajectories::evaluate of est.tum against groundtruth.tum with options.trajectory
+//    (posyaw alignment; RPE pooled over all pairs, lengths from the whole ground truth).
+//  - First motion: the first ground-truth state with speed > motion_speed_mps (0.05 m/s) or angular
+//    rate > motion_rate_radps (0.05 rad/s), the rate taken from the orientations of consecutive
+//    states (angle(q_k^-1 q_k+1) / dt).
+//  - Each initialization of init.csv, at its init frame (the window's last row, t_init = its t_imu):
+//      time to initialize = t_init - first motion [s] (and, for a re-initialization, t_init - the
+//        last failed frame of frames.csv before it);
+//      gravity error = angle between R_est^T e_z and R_gt^T e_z at the init frame [deg] (the body's
+//        "up" in both; this is the roll/pitch error and is blind to yaw);
+//      scale error = s - 1 [%], s the Umeyama sim3 scale fitting p_est ≈ s R p_gt + t over the
+//        window's positions (so an estimate 3 % too large gives +3 %). NaN when the window is
+//        degenerate: fewer than 3 rows, or ground-truth positions within min_window_spread_m (RMS
+//        about their centroid) of each other;
+//      velocity error = RMS over the window of |v_gt - R v_est| after a posyaw alignment R of the
+//        window's positions. A window whose ground truth spans less than min_window_spread_m in xy
+//        cannot fix a yaw; R is then the yaw of R_gt R_est^T at the init frame (stated in the report);
+//      gyro / accelerometer bias error = |b_est - b_gt| at the init frame.
+//  - Over time, per est.tum pose: gravity error as above; scale drift = the sim3 scale (as above) of
+//    the poses of the sliding window (t - scale_window_s, t] (10 s; windows whose ground truth spreads
+//    less than min_scale_window_spread_m are skipped). Per frames.csv row: velocity error
+//    |v_gt - R_gt_est v_est| with the global alignment's rotation, bias errors, features, landmarks,
+//    the negative-plane share, stage times (mean, median, p99 nearest rank, a histogram of ms_total);
+//    failures and (re-)initializations are counted and marked in every time plot.
+// Note: an estimator that restarts in a new world after a failure is still aligned once, globally,
+// as the paper's numbers are; its post-failure errors then include the jump.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "eval/sequence_files.h"
+#include "eval/sequence_truth.h"
+#include "trajectories/metrics.h"
+
+namespace palsim::eval {
+
+enum class VioFrameStatus { kInitializing, kInitialized, kTracking, kFailed };
+/// "initializing", "initialized", "tracking", "failed".
+const char* toString(VioFrameStatus status);
+
+/// One row of frames.csv (see the top).
+struct VioFrame {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  std::int64_t t_ns = 0;      ///< image stamp, camera clock
+  std::int64_t t_imu_ns = 0;  ///< t_ns + td, IMU clock
+  VioFrameStatus status = VioFrameStatus::kInitializing;
+  bool keyframe = false;
+  int features = 0;      ///< tracked features
+  int features_neg = 0;  ///< of them with bearing z < 0
+  int landmarks = 0;     ///< landmarks of the window with a depth
+  double ms_frontend = kNaN, ms_backend = kNaN, ms_total = kNaN;
+  Eigen::Vector3d v_world = Eigen::Vector3d::Constant(kNaN);  ///< m/s, world
+  Eigen::Vector3d b_a = Eigen::Vector3d::Constant(kNaN);      ///< m/s^2
+  Eigen::Vector3d b_g = Eigen::Vector3d::Constant(kNaN);      ///< rad/s
+  double td_s = kNaN;
+};
+
+/// One row of init.csv (see the top).
+struct VioInitFrame {
+  int init = 0;
+  std::int64_t t_ns = 0, t_imu_ns = 0;
+  Eigen::Vector3d p_world_body = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_world_body = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d v_world = Eigen::Vector3d::Zero();
+  Eigen::Vector3d b_a = Eigen::Vector3d::Zero();
+  Eigen::Vector3d b_g = Eigen::Vector3d::Zero();
+};
+
+/// Readers of the run files (format and errors at the top).
+std::vector<VioFrame> readVioFramesCsv(const std::string& path);
+std::vector<VioInitFrame> readVioInitCsv(const std::string& path);
+
+struct VioReportOptions {
+  /// ATE / RPE of est.tum (posyaw, max_dt 20 ms, RPE at 10..50 %). est_time_offset_ns also applies
+  /// to the per-pose scores (for an est.tum on the camera clock).
+  trajectories::EvalOptions trajectory;
+  double motion_speed_mps = 0.05;   ///< first motion: speed above this ...
+  double motion_rate_radps = 0.05;  ///< ... or angular rate above this
+  /// Init windows: RMS spread of the ground-truth positions [m] below which the scale is not scored
+  /// (and, of the xy positions, below which the velocity's yaw comes from the orientations).
+  double min_window_spread_m = 0.01;
+  double scale_window_s = 10;              ///< sliding window of the scale drift [s]
+  double min_scale_window_spread_m = 0.1;  ///< scale-drift windows spreading less are skipped [m]
+  double timing_bin_ms = 0;                ///< ms_total histogram bin; 0 = automatic (40 bins up to p99.5)
+
+  /// EvalError naming the field (and trajectory.validate()'s message).
+  void validate() const;
+};
+
+/// The scores of one initialization (one init of init.csv).
+struct VioInitScore {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  int init = 0;
+  std::size_t window_frames = 0;
+  std::int64_t t_init_ns = 0;          ///< t_imu of the window's last row (the init frame)
+  double time_to_init_s = kNaN;        ///< t_init - first motion; NaN when the truth never moves
+  double time_since_failure_s = kNaN;  ///< t_init - the last failed frame before it (frames.csv)
+  double gravity_err_deg = kNaN;       ///< roll/pitch error at the init frame
+  double scale_err_pct = kNaN;         ///< sim3 scale - 1 of the window; NaN when degenerate
+  double window_spread_m = kNaN;       ///< RMS distance of the window's gt positions from their centroid
+  double velocity_err_rms_mps = kNaN;  ///< RMS over the window after the window's yaw alignment
+  std::string velocity_alignment;      ///< "posyaw" or "orientation" (see the top)
+  double bg_err_radps = kNaN;          ///< |b_g est - true| at the init frame
+  double ba_err_mps2 = kNaN;           ///< |b_a est - true| at the init frame
+  std::string note;                    ///< why a score is NaN, when one is
+};
+
+/// The per-frame truth and errors of one frames.csv row (same index as VioRunScore::frames).
+struct VioFrameScore {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  bool has_truth = false;  ///< t_imu inside the ground truth
+  Eigen::Vector3d b_g_true = Eigen::Vector3d::Constant(kNaN), b_a_true = Eigen::Vector3d::Constant(kNaN);
+  double velocity_err_mps = kNaN;  ///< |v_gt - R_gt_est v_est| (global alignment); NaN when not initialized
+  double bg_err_radps = kNaN, ba_err_mps2 = kNaN;
+};
+
+/// Mean, median and 99th percentile (nearest rank) of a stage's time over the frames that have one.
+struct TimingStats {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  std::size_t count = 0;
+  double mean = kNaN, median = kNaN, p99 = kNaN, max = kNaN;
+};
+
+/// Everything scoreVioRun found; writeVioReport draws it.
+struct VioRunScore {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  std::string seq_dir, run_dir;
+  VioReportOptions options;
+  std::string gt_path, states_path;  ///< the ground-truth files read
+  std::size_t gt_poses = 0, gt_states = 0;
+  std::int64_t t0_ns = 0;                       ///< the first ground-truth stamp: report times are from here
+  std::int64_t t_end_ns = 0;                    ///< the last ground-truth stamp
+  std::optional<std::int64_t> first_motion_ns;  ///< see the top; empty when the truth never moves
+  std::optional<SequenceTd> td_true;            ///< the sequence's td, when it states one
+
+  // est.tum
+  std::string est_path;
+  std::size_t est_poses = 0;
+  bool trajectory_available = false;
+  std::string trajectory_note;  ///< why not, when not
+  trajectories::EvalResult trajectory;
+  std::vector<std::int64_t> pose_t_ns;  ///< est.tum stamps on the IMU clock that have ground truth
+  std::vector<double> gravity_err_deg;  ///< per pose_t_ns
+  trajectories::ErrorStats gravity_err_deg_stats;
+  std::vector<std::int64_t> scale_drift_t_ns;  ///< end of each scored window
+  std::vector<double> scale_drift_pct;         ///< its sim3 scale - 1 [%]
+  double scale_drift_max_abs_pct = kNaN;
+
+  // frames.csv
+  std::string frames_path;
+  bool frames_available = false;
+  std::string frames_note;
+  std::vector<VioFrame> frames;
+  std::vector<VioFrameScore> frame_scores;
+  std::size_t keyframes = 0, initialized_frames = 0, failures = 0, initializations = 0;
+  trajectories::ErrorStats velocity_err_mps;  ///< over the initialized frames with truth
+  trajectories::ErrorStats bg_err_radps, ba_err_mps2;
+  double bg_err_final_radps = kNaN, ba_err_final_mps2 = kNaN;  ///< at the last initialized frame
+  double td_final_s = kNaN;                                    ///< the last finite td_s estimate
+  double features_mean = kNaN, landmarks_mean = kNaN;
+  double negative_plane_pct = kNaN;  ///< sum features_neg / sum features
+  TimingStats ms_frontend, ms_backend, ms_total;
+
+  // init.csv
+  std::string init_path;
+  bool init_available = false;
+  std::string init_note;
+  std::vector<VioInitScore> inits;
+
+  /// Every number as a printable table (ends with '\n').
+  std::string table() const;
+  /// `palsim eval`'s summary line extended (keys in this order, %.6g, "nan" when undefined):
+  ///   ATE_m RPEt_pct RPEr_deg_per_m                        as `palsim eval`
+  ///   init_s grav_err_deg scale_err_pct init_vel_err_mps    the FIRST initialization
+  ///   init_bg_err_radps init_ba_err_mps2                    (init 0 of init.csv)
+  ///   inits failures                                        counts (frames.csv, else init.csv)
+  ///   vel_err_mps grav_err_rmse_deg scale_drift_pct         over the run: rmse, rmse, max |.|
+  ///   ms_total_mean                                         frames.csv
+  std::string summaryLine() const;
+  /// Every number (and the per-frame series) as JSON; NaN is null.
+  nlohmann::ordered_json toJson() const;
+};
+
+/// Reads SEQ's ground truth and RUN's files and scores them (see the top). EvalError for a missing or
+/// bad ground truth, a missing est.tum, or a bad run file; options.validate() first.
+VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir,
+                        const VioReportOptions& options = {});
+
+/// Writes the report folder out_dir: report.json (toJson), index.html (the table and every picture),
+/// trajectory.png (top view + ATE over time, as `palsim eval --plot`), biases.png (estimated vs true,
+/// per axis), errors.png (velocity, gravity and scale drift over time), features.png (features,
+/// landmarks, negative-plane share), timing.png (ms_total histogram and stage statistics); a
+/// picture whose data is not available is left out and index.html says so. All files are drawn in
+/// memory, written into out_dir + ".tmp-<pid>", which then replaces out_dir (the previous one moved
+/// to out_dir + ".old-<pid>" and removed): a failure leaves no out_dir that looks complete. An existing
+/// out_dir is replaced only when it is empty or holds a report (report.json or index.html); anything else is
+/// an EvalError, so a wrong --out never deletes a folder.
+void writeVioReport(const VioRunScore& score, const std::string& out_dir);
+
+}  // namespace palsim::eval

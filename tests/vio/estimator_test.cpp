@@ -1,0 +1,163 @@
+// The estimator end to end on a short rendered sequence (the built-in room, the paper's PAL at half
+// resolution, 12 s of handheld motion), scored against the exact ground truth: accuracy bounds,
+// byte-identical reruns on 1 and 2 threads, and the conventions that a VIO most often gets wrong
+// (the sign of td, T_body_cam inverted, the sign of gravity), each shown to break the bounds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core/utility.hpp>
+#include <string>
+
+#include "sim/io/euroc.h"
+#include "sim/sequence/config.h"
+#include "sim/sequence/generator.h"
+#include "tests/test_files.h"
+#include "trajectories/metrics.h"
+#include "trajectories/trajectory_io.h"
+#include "vio/estimator/sequence_vio.h"
+
+namespace fs = std::filesystem;
+using namespace palsim;
+
+namespace {
+
+const char* kConfig = R"(name: estimator_test
+seed: 5
+scene: {room_texture_size: 1024}
+calibration: PALSIM_SOURCE/config/calib/pal_640x480_camodocal.yaml
+trajectory: {type: palvio_motion, duration_s: 12, seed: 6, yaw_rate_peak_radps: 1.2}
+camera: {rate_hz: 30, spp: 1, write_depth: false}
+)";
+
+struct VioRun {
+  vio::SequenceVioResult result;
+  trajectories::EvalResult eval;
+  bool scored = false;
+  double init_s = NAN;  ///< time of the first initialization after the first image [s]
+  int failures = 0;
+  bool finite = true;
+};
+
+class EstimatorOnSequence : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = palsim::testing::freshTempDir("palsim_estimator", "suite");
+    std::string text = kConfig;
+    text.replace(text.find("PALSIM_SOURCE"), 13, PALSIM_SOURCE_DIR);
+    std::ofstream(root_ / "seq.yaml") << text;
+    const fs::path seq = palsim::testing::cachedSequence("estimator_test_v1", [&](const fs::path& out) {
+      const sequence::SequenceConfig config =
+          sequence::loadSequenceConfig((root_ / "seq.yaml").string(), PALSIM_SOURCE_DIR, {});
+      sequence::GenerateOptions g;
+      g.out_dir = out.string();
+      g.data_dir = PALSIM_SOURCE_DIR;
+      sequence::generateSequence(config, g);
+    });
+    seq_ = io::readEurocSequence(seq.string());
+    gt_ = trajectories::readTumFile((seq / "groundtruth.tum").string());
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+
+  static VioRun run(const io::EurocSequence& seq) {
+    VioRun r;
+    vio::SequenceVioOptions o;
+    r.result = vio::runVio(seq, o);
+    trajectories::PoseList est;
+    for (const vio::FrameResult& f : r.result.frames) {
+      r.failures += f.status == vio::FrameStatus::kFailed;
+      if (f.status == vio::FrameStatus::kInitialized && std::isnan(r.init_s))
+        r.init_s = 1e-9 * double(f.t_ns - r.result.frames.front().t_ns);
+      if (!f.has_state) continue;
+      r.finite = r.finite && f.p_world_body.allFinite() && f.q_world_body.coeffs().allFinite() && f.v_world.allFinite();
+      est.push_back({f.t_imu_ns, f.q_world_body.normalized(), f.p_world_body});
+    }
+    if (est.size() >= 30) {
+      r.eval = trajectories::evaluate(gt_, est);
+      r.scored = true;
+    }
+    std::printf("  ATE %.4f m, RPEt %.3f %%, RPEr %.4f deg/m, init after %.2f s, %d failures, %zu poses\n",
+                r.scored ? r.eval.ate_m.rmse : NAN, r.scored ? r.eval.rpe_t_pct : NAN,
+                r.scored ? r.eval.rpe_r_deg_per_m : NAN, r.init_s, r.failures, est.size());
+    return r;
+  }
+
+  // The bounds of a good run (the nominal one is far inside them; see the figures in vio/README.md).
+  static bool withinBounds(const VioRun& r) {
+    return r.scored && r.finite && r.failures == 0 && r.init_s <= kMaxInitS && r.eval.ate_m.rmse <= kMaxAteM &&
+           r.eval.rpe_t_pct <= kMaxRpeTPct && r.eval.rpe_r_deg_per_m <= kMaxRpeRDegPerM;
+  }
+  static constexpr double kMaxInitS = 3.0, kMaxAteM = 0.025, kMaxRpeTPct = 1.0, kMaxRpeRDegPerM = 0.3;
+
+  static fs::path root_;
+  static io::EurocSequence seq_;
+  static trajectories::PoseList gt_;
+};
+fs::path EstimatorOnSequence::root_;
+io::EurocSequence EstimatorOnSequence::seq_;
+trajectories::PoseList EstimatorOnSequence::gt_;
+
+std::string dump(const vio::SequenceVioResult& r) {
+  std::string s;
+  char buf[512];
+  for (const vio::FrameResult& f : r.frames) {
+    std::snprintf(buf, sizeof buf, "%lld %s %d %d %a %a %a %a %a %a %a %a %a %a %a %a %a %a %a %a %d %d %d\n",
+                  (long long)f.t_ns, vio::toString(f.status), int(f.keyframe), int(f.has_state), f.p_world_body.x(),
+                  f.p_world_body.y(), f.p_world_body.z(), f.q_world_body.x(), f.q_world_body.y(), f.q_world_body.z(),
+                  f.q_world_body.w(), f.v_world.x(), f.v_world.y(), f.v_world.z(), f.b_a.x(), f.b_a.y(), f.b_a.z(),
+                  f.b_g.x(), f.b_g.y(), f.b_g.z(), f.features, f.features_neg, f.landmarks);
+    s += buf;
+  }
+  return s;
+}
+
+TEST_F(EstimatorOnSequence, MeetsTheBoundsAgainstGroundTruth) {
+  const VioRun r = run(seq_);
+  EXPECT_TRUE(withinBounds(r));
+  EXPECT_TRUE(r.finite);
+  EXPECT_EQ(r.failures, 0);
+  EXPECT_LE(r.init_s, kMaxInitS);
+  ASSERT_TRUE(r.scored);
+  EXPECT_LE(r.eval.ate_m.rmse, kMaxAteM);
+  EXPECT_LE(r.eval.rpe_t_pct, kMaxRpeTPct);
+  EXPECT_LE(r.eval.rpe_r_deg_per_m, kMaxRpeRDegPerM);
+}
+
+TEST_F(EstimatorOnSequence, ByteIdenticalOnOneAndTwoThreads) {
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  vio::SequenceVioOptions o;
+  o.end_frame = 150;
+  const std::string a = dump(vio::runVio(seq_, o));
+  cv::setNumThreads(2);
+  const std::string b = dump(vio::runVio(seq_, o));
+  cv::setNumThreads(threads);
+  EXPECT_FALSE(a.empty());
+  EXPECT_EQ(a, b);
+}
+
+// Each broken convention must take the run outside the bounds the correct one meets.
+TEST_F(EstimatorOnSequence, BrokenConventionsBreakTheBounds) {
+  {
+    SCOPED_TRACE("td with the wrong sign");
+    io::EurocSequence s = seq_;
+    s.td_s = -s.td_s;
+    EXPECT_FALSE(withinBounds(run(s)));
+  }
+  {
+    SCOPED_TRACE("T_body_cam inverted");
+    io::EurocSequence s = seq_;
+    s.T_body_cam = Eigen::Matrix4d(s.T_body_cam.inverse());
+    EXPECT_FALSE(withinBounds(run(s)));
+  }
+  {
+    SCOPED_TRACE("gravity sign (accelerometer negated)");
+    io::EurocSequence s = seq_;
+    for (io::ImuSample& x : s.imu) x.accel_mps2 = -x.accel_mps2;
+    EXPECT_FALSE(withinBounds(run(s)));
+  }
+}
+
+}  // namespace

@@ -1,0 +1,368 @@
+// `palsim vio SEQ` and `palsim bench vio` (see vio_run.h).
+#include "tools/vio_run.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "sim/io/euroc.h"
+#include "sim/sequence/config.h"
+#include "tools/cli_common.h"
+#include "tools/cli_files.h"
+#include "tools/progress.h"
+#include "tools/vio_config.h"
+#include "trajectories/metrics.h"
+#include "trajectories/trajectory_io.h"
+#include "vio/estimator/sequence_vio.h"
+#include "vio/frontend/sequence_frontend.h"
+
+namespace palsim::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct VioCliOptions {
+  std::string seq;
+  std::string config;
+  std::string calib;
+  std::string band;
+  std::string frames;
+  std::string out = "palsim_vio/est.tum";
+  std::string report;
+  int threads = -1;
+  bool quiet = false;
+  bool print_config = false;
+};
+
+struct BenchVioOptions {
+  std::string seq;
+  std::string config;
+  int frames = -1;
+  int threads = -1;
+};
+
+std::pair<double, double> parseColonPair(const std::string& text, const std::string& option) {
+  const auto colon = text.find(':');
+  try {
+    if (colon == std::string::npos) throw std::invalid_argument("no colon");
+    std::size_t n1 = 0, n2 = 0;
+    const std::string a = text.substr(0, colon), b = text.substr(colon + 1);
+    const double lo = a.empty() ? NAN : std::stod(a, &n1), hi = b.empty() ? NAN : std::stod(b, &n2);
+    if (n1 != a.size() || n2 != b.size()) throw std::invalid_argument("trailing characters");
+    return {lo, hi};
+  } catch (const std::exception&) {
+    throw InputError(option + " '" + text + "': expected MIN:MAX (two numbers separated by a colon)");
+  }
+}
+
+// The IMU noise of a EuRoC sensor.yaml (Kalibr units), when SEQ has one with all four keys.
+bool readSensorNoise(const std::string& path, vio::ImuNoise* noise, std::string* source) {
+  if (!fs::exists(path)) return false;
+  YAML::Node n;
+  try {
+    n = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw InputError(path + ": not valid YAML: " + e.what());
+  }
+  const char* keys[] = {"accelerometer_noise_density", "gyroscope_noise_density", "accelerometer_random_walk",
+                        "gyroscope_random_walk"};
+  double v[4];
+  for (int k = 0; k < 4; ++k) {
+    if (!n[keys[k]]) return false;
+    try {
+      v[k] = n[keys[k]].as<double>();
+    } catch (const YAML::Exception&) {
+      throw InputError(path + ":" + std::to_string(n[keys[k]].Mark().line + 1) + ": " + keys[k] + ": expected a number");
+    }
+  }
+  // A noise-free simulated IMU writes zeros; the estimator still needs weights: keep the config's.
+  if (!(v[0] > 0 && v[1] > 0 && v[2] > 0 && v[3] > 0)) {
+    *source = "the configuration (" + path + " has zero noise: a noise-free IMU)";
+    return false;
+  }
+  noise->acc_n = v[0];
+  noise->gyr_n = v[1];
+  noise->acc_w = v[2];
+  noise->gyr_w = v[3];
+  *source = path;
+  return true;
+}
+
+std::string fmt(double x) {
+  if (!std::isfinite(x)) return "nan";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.9g", x);
+  return buf;
+}
+
+std::string framesCsv(const std::vector<vio::FrameResult>& frames) {
+  std::string s =
+      "#t_ns,t_imu_ns,status,keyframe,features,features_neg,landmarks,ms_frontend,ms_backend,ms_total,vx,vy,vz,"
+      "ba_x,ba_y,ba_z,bg_x,bg_y,bg_z,td_s,ms_init,ms_solve,ms_marginalize,message\n";
+  for (const vio::FrameResult& f : frames) {
+    s += std::to_string(f.t_ns) + ',' + std::to_string(f.t_imu_ns) + ',' + vio::toString(f.status) + ',' +
+         (f.keyframe ? "1" : "0") + ',' + std::to_string(f.features) + ',' + std::to_string(f.features_neg) + ',' +
+         std::to_string(f.landmarks) + ',' + fmt(f.timing.frontend_ms) + ',' + fmt(f.timing.backend_ms) + ',' +
+         fmt(f.timing.total_ms);
+    auto vec = [&](const Eigen::Vector3d& v) {
+      for (int k = 0; k < 3; ++k) s += ',' + (f.has_state ? fmt(v[k]) : std::string("nan"));
+    };
+    vec(f.v_world);
+    vec(f.b_a);
+    vec(f.b_g);
+    s += ',' + (f.has_state ? fmt(f.td_s) : std::string("nan"));
+    s += ',' + fmt(f.timing.init_ms) + ',' + fmt(f.timing.solve_ms) + ',' + fmt(f.timing.marginalize_ms) + ',';
+    std::string m = f.message;
+    std::replace(m.begin(), m.end(), ',', ';');
+    s += m + '\n';
+  }
+  return s;
+}
+
+std::string initCsv(const std::vector<vio::InitRecord>& inits) {
+  std::string s = "#init,t_ns,t_imu_ns,px,py,pz,qx,qy,qz,qw,vx,vy,vz,ba_x,ba_y,ba_z,bg_x,bg_y,bg_z\n";
+  for (const vio::InitRecord& r : inits)
+    for (const vio::InitRecord::Row& w : r.rows) {
+      s += std::to_string(r.index) + ',' + std::to_string(w.t_ns) + ',' + std::to_string(w.t_imu_ns);
+      const Eigen::Quaterniond& q = w.q_world_body;
+      const double vals[] = {w.p_world_body.x(), w.p_world_body.y(), w.p_world_body.z(), q.x(), q.y(), q.z(), q.w(),
+                             w.v_world.x(), w.v_world.y(), w.v_world.z(), w.b_a.x(), w.b_a.y(), w.b_a.z(),
+                             w.b_g.x(), w.b_g.y(), w.b_g.z()};
+      for (double v : vals) s += ',' + fmt(v);
+      s += '\n';
+    }
+  return s;
+}
+
+trajectories::PoseList trajectoryOf(const std::vector<vio::FrameResult>& frames) {
+  trajectories::PoseList poses;
+  for (const vio::FrameResult& f : frames) {
+    if (!f.has_state) continue;
+    trajectories::TimedPose p;
+    p.t_ns = f.t_imu_ns;
+    p.q_world_body = f.q_world_body.normalized();
+    p.p_world_body = f.p_world_body;
+    poses.push_back(p);
+  }
+  return poses;
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const std::size_t k = std::size_t(std::ceil(p / 100 * double(v.size())));
+  return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
+}
+double meanOf(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? NAN : s / double(v.size());
+}
+
+void printTiming(const std::vector<vio::FrameResult>& frames) {
+  std::vector<double> fe, be, tot, solve, marg;
+  for (const vio::FrameResult& f : frames) {
+    fe.push_back(f.timing.frontend_ms);
+    be.push_back(f.timing.backend_ms);
+    tot.push_back(f.timing.total_ms);
+    if (f.timing.solve_ms > 0) solve.push_back(f.timing.solve_ms);
+    if (f.timing.marginalize_ms > 0) marg.push_back(f.timing.marginalize_ms);
+  }
+  std::printf("%-22s %8s %8s %8s\n", "time [ms/frame]", "mean", "median", "p99");
+  auto row = [](const char* name, const std::vector<double>& v) {
+    std::printf("%-22s %8.2f %8.2f %8.2f\n", name, meanOf(v), percentile(v, 50), percentile(v, 99));
+  };
+  row("front end", fe);
+  row("back end", be);
+  row("  solve", solve);
+  row("  marginalization", marg);
+  row("total", tot);
+}
+
+struct Summary {
+  std::size_t frames = 0, with_state = 0, failures = 0, inits = 0;
+  double first_init_s = NAN;
+};
+
+void runVioCommand(const VioCliOptions& o) {
+  if (o.threads > 0) cv::setNumThreads(o.threads);
+  VioConfig cfg;
+  if (!o.config.empty()) loadVioConfig(o.config, &cfg);
+  if (!o.band.empty()) cfg.estimator.tracker.band_deg = parseColonPair(o.band, "--band");
+  if (o.print_config) {
+    std::fputs(writeVioConfig(cfg).c_str(), stdout);
+    return;
+  }
+  if (o.seq.empty()) throw CLI::RequiredError("SEQ");
+  const io::EurocSequence seq = io::readEurocSequence(o.seq, {}, o.calib);
+  if (!seq.calibration) throw InputError(o.seq + ": no calibration (SEQ/calib/ or --calib FILE)");
+  if (seq.imu.empty()) throw InputError(o.seq + ": no IMU (mav0/imu0/data.csv)");
+  std::string noise_source = o.config.empty() ? "defaults" : o.config;
+  if (cfg.noise_from_sequence)
+    readSensorNoise((fs::path(o.seq) / "mav0/imu0/sensor.yaml").string(), &cfg.estimator.imu_noise, &noise_source);
+  try {
+    cfg.estimator.validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("vio options: ") + e.what());
+  }
+  vio::SequenceVioOptions so;
+  so.estimator = cfg.estimator;
+  if (!o.frames.empty()) {
+    const auto [a, b] = parseColonPair(o.frames, "--frames");
+    so.first_frame = std::isfinite(a) ? std::int64_t(a) : 0;
+    so.end_frame = std::isfinite(b) ? std::int64_t(b) : -1;
+  }
+  const auto& cam = seq.calibration->camera;
+  std::printf("palsim vio: %s, %zu images %dx%d, %zu IMU samples; calibration %s; T_body_cam from %s; td %.6f s from %s; "
+              "IMU noise from %s\n",
+              o.seq.c_str(), seq.images.size(), cam.width(), cam.height(), seq.imu.size(), seq.calibration_path.c_str(),
+              seq.T_body_cam_source.empty() ? "(identity)" : seq.T_body_cam_source.c_str(), seq.td_s,
+              seq.td_source.empty() ? "(0)" : seq.td_source.c_str(), noise_source.c_str());
+  std::fflush(stdout);
+  ProgressBar bar("vio", "frames");
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!o.quiet)
+    so.progress = [&](std::int64_t done, std::int64_t total) {
+      bar.update(done, total, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    };
+  const vio::SequenceVioResult r = vio::runVio(seq, so);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // Outputs, all or nothing.
+  const fs::path out(o.out);
+  const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  const trajectories::PoseList est = trajectoryOf(r.frames);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+  const std::string tmp_tum = o.out + ".partial";
+  trajectories::writeTum(tmp_tum, est);
+  std::string tum_bytes;
+  {
+    std::FILE* f = std::fopen(tmp_tum.c_str(), "rb");
+    char buf[65536];
+    std::size_t n;
+    while (f && (n = std::fread(buf, 1, sizeof buf, f)) > 0) tum_bytes.append(buf, n);
+    if (f) std::fclose(f);
+    fs::remove(tmp_tum);
+  }
+  writeFilesAtomically({{o.out, tum_bytes},
+                        {(dir / "frames.csv").string(), framesCsv(r.frames)},
+                        {(dir / "init.csv").string(), initCsv(r.inits)},
+                        {(dir / "vio.yaml").string(), writeVioConfig(cfg)}});
+
+  Summary s;
+  std::map<std::string, int> failures;
+  for (const vio::FrameResult& f : r.frames) {
+    ++s.frames;
+    s.with_state += f.has_state;
+    if (f.status == vio::FrameStatus::kFailed) ++s.failures, ++failures[f.message];
+    if (f.status == vio::FrameStatus::kInitialized) {
+      if (s.inits == 0) s.first_init_s = 1e-9 * double(f.t_ns - r.frames.front().t_ns);
+      ++s.inits;
+    }
+  }
+  std::printf("%zu frames in %.1f s (%.1f frames/s); %zu with a state; initialized %zu time(s), first after %.2f s of "
+              "the run; %zu failure(s)\n",
+              s.frames, wall_s, double(s.frames) / wall_s, s.with_state, s.inits, s.first_init_s, s.failures);
+  for (const auto& [why, n] : failures) std::printf("  failure x%d: %s\n", n, why.c_str());
+  printTiming(r.frames);
+  std::printf("wrote %s, %s, %s, %s\n", o.out.c_str(), (dir / "frames.csv").c_str(), (dir / "init.csv").c_str(),
+              (dir / "vio.yaml").c_str());
+
+  // Against the ground truth, when SEQ has it.
+  const fs::path gt_path = fs::path(o.seq) / "groundtruth.tum";
+  if (fs::exists(gt_path) && est.size() >= 3) {
+    const trajectories::PoseList gt = trajectories::readTumFile(gt_path.string());
+    const trajectories::EvalResult e = trajectories::evaluate(gt, est);
+    std::printf("ate_m=%.4f rpe_t_pct=%.3f rpe_r_deg_per_m=%.4f poses=%zu frames_ms_mean=%.2f\n", e.ate_m.rmse,
+                e.rpe_t_pct, e.rpe_r_deg_per_m, e.matches.size(), [&] {
+                  double t = 0;
+                  for (const auto& f : r.frames) t += f.timing.total_ms;
+                  return t / double(std::max<std::size_t>(1, r.frames.size()));
+                }());
+  }
+}
+
+// Images decoded beforehand (I/O is not the estimator's), then the whole sequence through the
+// estimator: wall time against the sequence's duration, and the per-frame split.
+void runBenchVio(const BenchVioOptions& b) {
+  if (b.threads > 0) cv::setNumThreads(b.threads);
+  VioConfig cfg;
+  if (!b.config.empty()) loadVioConfig(b.config, &cfg);
+  const io::EurocSequence seq = io::readEurocSequence(b.seq);
+  if (!seq.calibration) throw InputError(b.seq + ": no calibration in calib/");
+  std::string noise_source;
+  if (cfg.noise_from_sequence)
+    readSensorNoise((fs::path(b.seq) / "mav0/imu0/sensor.yaml").string(), &cfg.estimator.imu_noise, &noise_source);
+  const auto& cam = seq.calibration->camera;
+  const std::size_t n = b.frames > 0 ? std::min<std::size_t>(seq.images.size(), std::size_t(b.frames)) : seq.images.size();
+  std::vector<cv::Mat> images;
+  images.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) images.push_back(vio::readFrontendImage(seq.images[k].path, cam.width(), cam.height()));
+  vio::SequenceVioOptions so;
+  so.estimator = cfg.estimator;
+  so.end_frame = std::int64_t(n);
+  so.images = &images;
+  const auto t0 = std::chrono::steady_clock::now();
+  const vio::SequenceVioResult r = vio::runVio(seq, so);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seq_s = n > 1 ? 1e-9 * double(seq.images[n - 1].t_ns - seq.images[0].t_ns) : 0;
+  std::printf("vio on %zu frames of %s (%.1f s of data), %dx%d, %d OpenCV threads: %.2f s wall, %.2fx real time\n", n,
+              b.seq.c_str(), seq_s, cam.width(), cam.height(), cv::getNumThreads(), wall_s, seq_s / wall_s);
+  printTiming(r.frames);
+  std::vector<double> fe, be, tot;
+  for (const vio::FrameResult& f : r.frames) {
+    fe.push_back(f.timing.frontend_ms);
+    be.push_back(f.timing.backend_ms);
+    tot.push_back(f.timing.total_ms);
+  }
+  std::printf("vio_wall_s=%.3f realtime_factor=%.3f total_ms_mean=%.3f total_ms_p99=%.3f frontend_ms_mean=%.3f "
+              "backend_ms_mean=%.3f backend_ms_p99=%.3f\n",
+              wall_s, seq_s / wall_s, meanOf(tot), percentile(tot, 99), meanOf(fe), meanOf(be), percentile(be, 99));
+}
+
+}  // namespace
+
+void addVioRun(CLI::App& app, CLI::App* vio) {
+  auto o = std::make_shared<VioCliOptions>();
+  vio->require_subcommand(0, 1);
+  vio->add_option("SEQ", o->seq, "Sequence folder (EuRoC layout; palsim sequences carry ground truth)");
+  vio->add_option("--config,-c", o->config, "vio.yaml with the estimator's options (defaults: config/vio/vio.yaml)");
+  vio->add_option("--calib", o->calib, "Calibration file instead of SEQ/calib/ (camodocal, LF-VIO config, Kalibr, OCamCalib)");
+  vio->add_option("--band", o->band, "Valid band MIN:MAX in degrees from the optical axis (default: the calibration's)");
+  vio->add_option("--frames", o->frames, "Frames A:B of the image list (B exclusive)");
+  vio->add_option("--out,-o", o->out, "Trajectory (TUM, T_world_body on the IMU clock); frames.csv, init.csv and vio.yaml go beside it")
+      ->capture_default_str();
+  vio->add_option("--report", o->report, "Write the ground-truth report into this folder");
+  vio->add_option("--threads", o->threads, "OpenCV threads of the front end (default: all cores)");
+  vio->add_flag("--quiet,-q", o->quiet, "No progress bar");
+  vio->add_flag("--print-config", o->print_config,
+                "Print the configuration (defaults, --config and --band applied) as a commented vio.yaml and exit");
+  vio->callback([o, vio] {
+    if (!vio->get_subcommands().empty()) return;
+    runVioCommand(*o);
+  });
+
+  CLI::App* bench = app.get_subcommand("bench");
+  auto b = std::make_shared<BenchVioOptions>();
+  auto* bv = bench->add_subcommand("vio", "The whole VIO's time per frame (front end + back end), images in memory");
+  bv->add_option("SEQ", b->seq, "Sequence folder (EuRoC layout)")->required();
+  bv->add_option("--config,-c", b->config, "vio.yaml");
+  bv->add_option("--frames", b->frames, "Frames to run (default: all)");
+  bv->add_option("--threads", b->threads, "OpenCV threads of the front end (default: all cores)");
+  bv->callback([b] { runBenchVio(*b); });
+}
+
+}  // namespace palsim::cli

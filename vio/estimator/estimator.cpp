@@ -1,0 +1,635 @@
+// The VIO pipeline (overview in estimator.h).
+#include "vio/estimator/estimator.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cmath>
+#include <stdexcept>
+
+#include "vio/backend/marginalization.h"
+#include "vio/backend/visual_factor.h"
+#include "vio/geometry/bearing.h"
+#include "vio/geometry/triangulation.h"
+#include "vio/imu/imu_factor.h"
+
+namespace palsim::vio {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Eigen::Map<Eigen::Vector3d> posOf(double* pose) { return Eigen::Map<Eigen::Vector3d>(pose); }
+Eigen::Map<Eigen::Quaterniond> rotOf(double* pose) { return Eigen::Map<Eigen::Quaterniond>(pose + 3); }
+Eigen::Vector3d posOf(const double* pose) { return Eigen::Map<const Eigen::Vector3d>(pose); }
+Eigen::Quaterniond rotOf(const double* pose) { return Eigen::Map<const Eigen::Quaterniond>(pose + 3); }
+
+double yawOf(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
+void check(bool ok, const std::string& field, const std::string& what) {
+  if (!ok) throw std::invalid_argument("EstimatorOptions." + field + ": expected " + what);
+}
+
+}  // namespace
+
+const char* toString(FrameStatus s) {
+  switch (s) {
+    case FrameStatus::kInitializing: return "initializing";
+    case FrameStatus::kInitialized: return "initialized";
+    case FrameStatus::kTracking: return "tracking";
+    case FrameStatus::kFailed: return "failed";
+  }
+  return "?";
+}
+
+void EstimatorOptions::validate() const {
+  tracker.validate();
+  init.validate();
+  imu_noise.validate();
+  check(std::isfinite(g_norm) && g_norm > 0, "g_norm", "a positive number [m/s^2]");
+  check(window_size >= 4 && window_size <= 50, "window_size", "an integer in [4, 50]");
+  check(std::isfinite(keyframe_parallax_deg) && keyframe_parallax_deg >= 0, "keyframe_parallax_deg", ">= 0 [deg]");
+  check(keyframe_min_common >= 0, "keyframe_min_common", ">= 0");
+  check(std::isfinite(bearing_sigma_deg) && bearing_sigma_deg > 0, "bearing_sigma_deg", "> 0 [deg]");
+  check(std::isfinite(loss_scale_sigma) && loss_scale_sigma > 0, "loss_scale_sigma", "> 0");
+  check(max_iterations >= 1 && max_iterations <= 1000, "max_iterations", "an integer in [1, 1000]");
+  check(std::isfinite(repropagate_threshold_rad) && repropagate_threshold_rad > 0, "repropagate_threshold_rad", "> 0 [rad]");
+  check(std::isfinite(triangulation_min_parallax_deg) && triangulation_min_parallax_deg >= 0,
+        "triangulation_min_parallax_deg", ">= 0 [deg]");
+  check(std::isfinite(outlier_threshold_deg) && outlier_threshold_deg > 0, "outlier_threshold_deg", "> 0 [deg]");
+  check(std::isfinite(min_depth_m) && min_depth_m > 0 && std::isfinite(max_depth_m) && max_depth_m > min_depth_m,
+        "min_depth_m/max_depth_m", "0 < min_depth_m < max_depth_m");
+  check(max_acc_bias > 0 && max_gyro_bias > 0 && max_speed > 0 && max_jump_m > 0 && max_jump_deg > 0,
+        "max_acc_bias/max_gyro_bias/max_speed/max_jump_m/max_jump_deg", "positive bounds");
+  check(min_landmarks >= 0, "min_landmarks", ">= 0");
+  check(!estimate_td, "estimate_td", "false (online time-offset estimation is not implemented yet)");
+  check(!estimate_extrinsic, "estimate_extrinsic", "false (online extrinsic estimation is not implemented yet)");
+}
+
+struct Estimator::Prior {
+  MarginalPrior prior;
+};
+
+Estimator::Estimator(const camera::Camera& camera, const Eigen::Isometry3d& T_body_cam, double td_s,
+                     const EstimatorOptions& options)
+    : camera_(camera),
+      options_((options.validate(), options)),
+      tracker_(camera, options.tracker, CameraImuLink{T_body_cam.rotation(), td_s}),
+      td0_(td_s),
+      prior_(std::make_unique<Prior>()),
+      pose_manifold_(std::make_unique<PoseManifold>()) {
+  Eigen::Map<Eigen::Vector3d>{ex_} = T_body_cam.translation();
+  Eigen::Map<Eigen::Quaterniond>(ex_ + 3) = Eigen::Quaterniond(T_body_cam.rotation()).normalized();
+  td_[0] = td_s;
+}
+
+Estimator::~Estimator() = default;
+
+void Estimator::addImu(const ImuSample& s) {
+  imu_.push_back(s);
+  io::ImuSample t;
+  t.t_ns = s.t_ns;
+  t.gyro_radps = s.gyr;
+  t.accel_mps2 = s.acc;
+  tracker_.addImu(t);
+}
+
+Estimator::Frame* Estimator::frameById(std::int64_t id) {
+  for (auto& f : window_)
+    if (f->id == id) return f.get();
+  return nullptr;
+}
+
+Eigen::Isometry3d Estimator::T_world_cam(const Frame& f) const {
+  Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity(), T_bc = Eigen::Isometry3d::Identity();
+  T_wb.linear() = rotOf(f.pose).toRotationMatrix();
+  T_wb.translation() = posOf(f.pose);
+  T_bc.linear() = rotOf(ex_).toRotationMatrix();
+  T_bc.translation() = posOf(ex_);
+  return T_wb * T_bc;
+}
+
+FrameResult Estimator::addImage(std::int64_t t_ns, const cv::Mat& image) {
+  const auto t_start = std::chrono::steady_clock::now();
+  FrameResult out;
+  out.t_ns = t_ns;
+  out.t_imu_ns = t_ns + std::llround(td0_ * 1e9);
+  out.td_s = td_[0];
+  const TrackedFrame tf = tracker_.track(t_ns, image);
+  out.timing.frontend_ms = msSince(t_start);
+  const auto t_back = std::chrono::steady_clock::now();
+
+  auto frame = std::make_unique<Frame>();
+  frame->id = next_frame_id_++;
+  frame->t_ns = t_ns;
+  frame->t_imu_ns = out.t_imu_ns;
+  const Eigen::Vector3d g_w(0, 0, -options_.g_norm);
+  if (!window_.empty()) {
+    const Frame& prev = *window_.back();
+    const Eigen::Vector3d b_a(prev.sb + 3), b_g(prev.sb + 6);
+    auto pre = std::make_shared<Preintegration>(b_a, b_g, options_.imu_noise);
+    if (!pre->integrate(imu_, prev.t_imu_ns, frame->t_imu_ns)) {
+      // The IMU does not cover the interval: nothing can bridge it; start again from this frame.
+      const bool was = initialized_;
+      reset();
+      out.status = was ? FrameStatus::kFailed : FrameStatus::kInitializing;
+      out.message = "no IMU samples cover the interval since the previous frame";
+    } else {
+      frame->imu = pre;
+      std::copy(prev.sb, prev.sb + 9, frame->sb);
+      if (initialized_) {
+        const double dt = pre->dtS();
+        const Eigen::Quaterniond q_i = rotOf(prev.pose);
+        const Eigen::Vector3d p_i = posOf(prev.pose), v_i(prev.sb);
+        posOf(frame->pose) = p_i + v_i * dt + 0.5 * g_w * dt * dt + q_i * pre->deltaP(b_a, b_g);
+        Eigen::Map<Eigen::Vector3d>(frame->sb) = v_i + g_w * dt + q_i * pre->deltaV(b_a, b_g);
+        rotOf(frame->pose) = (q_i * pre->deltaQ(b_g)).normalized();
+      } else {
+        std::copy(prev.pose, prev.pose + 7, frame->pose);
+      }
+    }
+  }
+  window_.push_back(std::move(frame));
+  const Frame& cur = *window_.back();
+  for (const Feature& f : tf.features) {
+    ++out.features;
+    out.features_neg += f.bearing.z() < 0;
+    if (ignored_.count(f.id)) continue;
+    landmarks_[f.id].obs.push_back({cur.id, f.bearing, f.bearing_velocity});
+  }
+
+  const FrameResult prev_out = last_good_;
+  if (!initialized_) {
+    if (int(window_.size()) == options_.window_size + 1) {
+      const auto t_init = std::chrono::steady_clock::now();
+      const bool ok = tryInitialize(&out);
+      out.timing.init_ms = msSince(t_init);
+      if (ok) {
+        out.status = FrameStatus::kInitialized;
+        fillState(&out);
+      }
+    }
+  } else {
+    triangulateNew();
+    const auto t_solve = std::chrono::steady_clock::now();
+    optimize();
+    out.timing.solve_ms = msSince(t_solve);
+    removeOutliers();
+    out.status = FrameStatus::kTracking;
+    fillState(&out);
+    const std::string why = detectFailure(prev_out);
+    if (!why.empty()) {
+      out.status = FrameStatus::kFailed;
+      out.message = why;
+      out.has_state = false;
+      reset();
+    }
+  }
+  if (out.has_state) {
+    last_good_ = out;
+    have_last_good_ = true;
+  }
+  if (int(window_.size()) == options_.window_size + 1) {
+    const auto t_marg = std::chrono::steady_clock::now();
+    int common = 0;
+    const double parallax = secondNewestParallaxDeg(&common);
+    out.keyframe = parallax >= options_.keyframe_parallax_deg || common < options_.keyframe_min_common;
+    if (out.keyframe)
+      marginalizeOldest();
+    else
+      dropSecondNewest();
+    out.timing.marginalize_ms = msSince(t_marg);
+  }
+  // Keep the IMU from the window's oldest frame (and from the last good pose while a
+  // re-initialization that should continue from it is pending).
+  std::int64_t keep_from = window_.empty() ? out.t_imu_ns : window_.front()->t_imu_ns;
+  if (place_on_last_good_ && have_last_good_) keep_from = std::min(keep_from, last_good_.t_imu_ns);
+  std::size_t drop = 0;
+  while (drop + 1 < imu_.size() && imu_[drop + 1].t_ns <= keep_from) ++drop;
+  if (drop > 0) imu_.erase(imu_.begin(), imu_.begin() + std::ptrdiff_t(drop));
+
+  for (const auto& [id, lm] : landmarks_) out.landmarks += lm.has_depth && lm.obs.size() >= 2;
+  out.timing.backend_ms = msSince(t_back);
+  out.timing.total_ms = msSince(t_start);
+  return out;
+}
+
+bool Estimator::tryInitialize(FrameResult* out) {
+  std::vector<InitFrame> frames;
+  frames.reserve(window_.size());
+  for (const auto& f : window_) {
+    InitFrame in;
+    in.t_imu_ns = f->t_imu_ns;
+    in.imu = f->imu;
+    frames.push_back(std::move(in));
+  }
+  for (const auto& [id, lm] : landmarks_)
+    for (const Observation& o : lm.obs)
+      for (std::size_t k = 0; k < window_.size(); ++k)
+        if (window_[k]->id == o.frame_id) frames[k].features.emplace_back(id, o.f);
+  const Eigen::Matrix3d R_bc = rotOf(ex_).toRotationMatrix();
+  const InitResult r = initialize(frames, R_bc, posOf(ex_), options_.init);
+  if (!r.ok) {
+    out->message = "initialization: " + r.reason;
+    return false;
+  }
+  // Continue the trajectory from the last good pose after a failure: dead-reckon it to the new
+  // window's first frame with the IMU and put the new world's origin and yaw there.
+  Eigen::Matrix3d R_fix = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_from = r.p_world_body[0], p_to = r.p_world_body[0];
+  if (place_on_last_good_ && have_last_good_) {
+    Preintegration pre(last_good_.b_a, last_good_.b_g, options_.imu_noise);
+    if (pre.integrate(imu_, last_good_.t_imu_ns, window_.front()->t_imu_ns)) {
+      const double dt = pre.dtS();
+      const Eigen::Vector3d g_w(0, 0, -options_.g_norm);
+      const Eigen::Quaterniond q0 = last_good_.q_world_body;
+      const Eigen::Vector3d p_pred = last_good_.p_world_body + last_good_.v_world * dt + 0.5 * g_w * dt * dt +
+                                     q0 * pre.deltaP(last_good_.b_a, last_good_.b_g);
+      const Eigen::Quaterniond q_pred = q0 * pre.deltaQ(last_good_.b_g);
+      const double yaw = yawOf(q_pred.toRotationMatrix()) - yawOf(r.q_world_body[0].toRotationMatrix());
+      R_fix = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      p_to = p_pred;
+    }
+  }
+  place_on_last_good_ = false;
+  const Eigen::Quaterniond q_fix(R_fix);
+  for (std::size_t k = 0; k < window_.size(); ++k) {
+    Frame& f = *window_[k];
+    posOf(f.pose) = R_fix * (r.p_world_body[k] - p_from) + p_to;
+    rotOf(f.pose) = (q_fix * r.q_world_body[k]).normalized();
+    Eigen::Map<Eigen::Vector3d>(f.sb) = R_fix * r.v_world[k];
+    Eigen::Map<Eigen::Vector3d>(f.sb + 3) = r.b_a;
+    Eigen::Map<Eigen::Vector3d>(f.sb + 6) = r.b_g;
+    if (f.imu) f.imu->repropagate(r.b_a, r.b_g);
+  }
+  for (auto& [id, lm] : landmarks_) {
+    lm.has_depth = false;
+    const auto it = r.landmarks_world.find(id);
+    if (it == r.landmarks_world.end()) continue;
+    const Frame* anchor = frameById(lm.obs.front().frame_id);
+    if (!anchor) continue;
+    const Eigen::Vector3d X_w = R_fix * (it->second - p_from) + p_to;
+    const Eigen::Vector3d X_c = T_world_cam(*anchor).inverse() * X_w;
+    if (X_c.dot(lm.obs.front().f) <= 0) continue;
+    lm.inv_depth = 1.0 / X_c.norm();
+    lm.has_depth = true;
+  }
+  InitRecord rec;
+  rec.index = int(init_records_.size());
+  for (const auto& f : window_) {
+    InitRecord::Row row;
+    row.t_ns = f->t_ns;
+    row.t_imu_ns = f->t_imu_ns;
+    row.q_world_body = rotOf(f->pose);
+    row.p_world_body = posOf(f->pose);
+    row.v_world = Eigen::Vector3d(f->sb);
+    row.b_a = Eigen::Vector3d(f->sb + 3);
+    row.b_g = Eigen::Vector3d(f->sb + 6);
+    rec.rows.push_back(row);
+  }
+  init_records_.push_back(std::move(rec));
+  initialized_ = true;
+  triangulateNew();
+  optimize();
+  removeOutliers();
+  return true;
+}
+
+void Estimator::triangulateNew() {
+  const double min_par = options_.triangulation_min_parallax_deg * kDeg;
+  std::map<std::int64_t, Eigen::Isometry3d> T_cw;
+  for (const auto& f : window_) T_cw[f->id] = T_world_cam(*f).inverse();
+  for (auto& [id, lm] : landmarks_) {
+    if (lm.has_depth || lm.obs.size() < 2) continue;
+    std::vector<TriangulationView> views;
+    views.reserve(lm.obs.size());
+    for (const Observation& o : lm.obs) {
+      const auto it = T_cw.find(o.frame_id);
+      if (it == T_cw.end()) continue;
+      views.push_back({it->second.linear(), it->second.translation(), o.f});
+    }
+    if (views.size() < 2) continue;
+    const std::optional<Eigen::Vector3d> X = triangulate(views, min_par);
+    if (!X) continue;
+    const Eigen::Vector3d X_c = T_cw.at(lm.obs.front().frame_id) * *X;
+    const double d = X_c.norm();
+    if (!(d >= options_.min_depth_m && d <= options_.max_depth_m)) continue;
+    lm.inv_depth = 1.0 / d;
+    lm.has_depth = true;
+  }
+}
+
+void Estimator::optimize() {
+  // Intervals whose start frame's gyro bias moved too far from their linearization point are
+  // re-integrated (the first-order bias correction holds near it only).
+  for (std::size_t k = 1; k < window_.size(); ++k) {
+    Frame& a = *window_[k - 1];
+    Frame& b = *window_[k];
+    const Eigen::Vector3d b_a(a.sb + 3), b_g(a.sb + 6);
+    if (b.imu && b.imu->needsRepropagation(b_a, b_g, options_.repropagate_threshold_rad)) b.imu->repropagate(b_a, b_g);
+  }
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  for (auto& f : window_) {
+    problem.AddParameterBlock(f->pose, 7, pose_manifold_.get());
+    problem.AddParameterBlock(f->sb, 9);
+  }
+  problem.AddParameterBlock(ex_, 7, pose_manifold_.get());
+  problem.AddParameterBlock(td_, 1);
+  problem.SetParameterBlockConstant(ex_);
+  problem.SetParameterBlockConstant(td_);
+  if (!prior_->prior.empty())
+    problem.AddResidualBlock(new PriorFactor(prior_->prior), nullptr, prior_->prior.blocks);
+  const Eigen::Vector3d g_w(0, 0, -options_.g_norm);
+  for (std::size_t k = 1; k < window_.size(); ++k) {
+    Frame& a = *window_[k - 1];
+    Frame& b = *window_[k];
+    if (!b.imu) continue;
+    problem.AddResidualBlock(new ImuFactor(b.imu.get(), g_w), nullptr, a.pose, a.sb, b.pose, b.sb);
+  }
+  const double sigma = options_.bearing_sigma_deg * kDeg;
+  for (auto& [id, lm] : landmarks_) {
+    if (!lm.has_depth || lm.obs.size() < 2) continue;
+    Frame* anchor = frameById(lm.obs.front().frame_id);
+    const Observation& oa = lm.obs.front();
+    for (std::size_t j = 1; j < lm.obs.size(); ++j) {
+      Frame* fj = frameById(lm.obs[j].frame_id);
+      problem.AddResidualBlock(
+          BearingResidual::create(oa.f, lm.obs[j].f, oa.fdot, lm.obs[j].fdot, td0_, td0_, sigma),
+          new ceres::CauchyLoss(options_.loss_scale_sigma), anchor->pose, fj->pose, ex_, &lm.inv_depth, td_);
+    }
+  }
+  // The gauge (position, yaw) is free: remember the oldest frame's, put it back afterwards.
+  Frame& f0 = *window_.front();
+  const Eigen::Vector3d p0_before = posOf(f0.pose);
+  const double yaw0_before = yawOf(rotOf(f0.pose).toRotationMatrix());
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.trust_region_strategy_type = ceres::DOGLEG;
+  so.max_num_iterations = options_.max_iterations;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+
+  const Eigen::Vector3d p0_after = posOf(f0.pose);
+  const double dyaw = yaw0_before - yawOf(rotOf(f0.pose).toRotationMatrix());
+  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(dyaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Quaterniond qz(Rz);
+  for (auto& f : window_) {
+    posOf(f->pose) = Rz * (posOf(f->pose) - p0_after) + p0_before;
+    rotOf(f->pose) = (qz * rotOf(f->pose)).normalized();
+    Eigen::Map<Eigen::Vector3d>(f->sb) = Rz * Eigen::Vector3d(f->sb);
+  }
+}
+
+void Estimator::removeOutliers() {
+  std::map<std::int64_t, Eigen::Isometry3d> T_wc;
+  for (const auto& f : window_) T_wc[f->id] = T_world_cam(*f);
+  const double thr = options_.outlier_threshold_deg * kDeg;
+  for (auto it = landmarks_.begin(); it != landmarks_.end();) {
+    Landmark& lm = it->second;
+    bool bad = false;
+    if (lm.has_depth) {
+      const double d = lm.inv_depth > 0 ? 1.0 / lm.inv_depth : -1;
+      if (!(d >= options_.min_depth_m && d <= options_.max_depth_m)) {
+        bad = true;
+      } else {
+        const Eigen::Vector3d X_w = T_wc.at(lm.obs.front().frame_id) * (lm.obs.front().f * d);
+        for (std::size_t j = 1; j < lm.obs.size() && !bad; ++j) {
+          const Eigen::Vector3d X_c = T_wc.at(lm.obs[j].frame_id).inverse() * X_w;
+          bad = angleRad(X_c, lm.obs[j].f) > thr;
+        }
+      }
+    }
+    if (bad) {
+      ignored_[it->first] = true;
+      it = landmarks_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+std::string Estimator::detectFailure(const FrameResult& prev) const {
+  const Frame& f = *window_.back();
+  const Eigen::Vector3d v(f.sb), b_a(f.sb + 3), b_g(f.sb + 6);
+  char buf[160];
+  if (b_a.norm() > options_.max_acc_bias) {
+    std::snprintf(buf, sizeof buf, "accelerometer bias %.3f m/s^2 > max_acc_bias", b_a.norm());
+    return buf;
+  }
+  if (b_g.norm() > options_.max_gyro_bias) {
+    std::snprintf(buf, sizeof buf, "gyroscope bias %.3f rad/s > max_gyro_bias", b_g.norm());
+    return buf;
+  }
+  if (v.norm() > options_.max_speed) {
+    std::snprintf(buf, sizeof buf, "speed %.2f m/s > max_speed", v.norm());
+    return buf;
+  }
+  int n = 0;
+  for (const auto& [id, lm] : landmarks_) n += lm.has_depth && lm.obs.size() >= 2;
+  if (n < options_.min_landmarks) {
+    std::snprintf(buf, sizeof buf, "%d landmarks in the window < min_landmarks", n);
+    return buf;
+  }
+  if (prev.has_state && prev.status != FrameStatus::kFailed) {
+    const double jump = (posOf(f.pose) - prev.p_world_body).norm();
+    if (jump > options_.max_jump_m) {
+      std::snprintf(buf, sizeof buf, "position jump %.3f m > max_jump_m", jump);
+      return buf;
+    }
+    if (f.imu) {
+      const Eigen::Quaterniond q_pred = prev.q_world_body * f.imu->deltaQ(b_g);
+      const double ang = q_pred.angularDistance(rotOf(f.pose)) / kDeg;
+      if (ang > options_.max_jump_deg) {
+        std::snprintf(buf, sizeof buf, "orientation jump %.1f deg > max_jump_deg", ang);
+        return buf;
+      }
+    }
+  }
+  return "";
+}
+
+double Estimator::secondNewestParallaxDeg(int* common) const {
+  const std::size_t n = window_.size();
+  const Frame& a = *window_[n - 3];
+  const Frame& b = *window_[n - 2];
+  Eigen::Matrix3d R_b_a;  // camera a -> camera b
+  const Eigen::Matrix3d R_bc = rotOf(ex_).toRotationMatrix();
+  if (initialized_) {
+    R_b_a = (rotOf(b.pose).toRotationMatrix() * R_bc).transpose() * (rotOf(a.pose).toRotationMatrix() * R_bc);
+  } else {
+    const Eigen::Matrix3d R_ba_bb = b.imu ? b.imu->deltaQ(Eigen::Vector3d(b.sb + 6)).toRotationMatrix()
+                                          : Eigen::Matrix3d::Identity();
+    R_b_a = (R_bc.transpose() * R_ba_bb * R_bc).transpose();
+  }
+  double sum = 0;
+  int k = 0;
+  for (const auto& [id, lm] : landmarks_) {
+    const Eigen::Vector3d* fa = nullptr;
+    const Eigen::Vector3d* fb = nullptr;
+    for (const Observation& o : lm.obs) {
+      if (o.frame_id == a.id) fa = &o.f;
+      if (o.frame_id == b.id) fb = &o.f;
+    }
+    if (!fa || !fb) continue;
+    sum += parallaxRad(*fa, *fb, R_b_a);
+    ++k;
+  }
+  *common = k;
+  return k > 0 ? sum / k / kDeg : 0.0;
+}
+
+void Estimator::marginalizeOldest() {
+  Frame& f0 = *window_[0];
+  Frame& f1 = *window_[1];
+  if (initialized_) {
+    std::vector<std::unique_ptr<ceres::CostFunction>> costs;
+    std::vector<std::unique_ptr<ceres::LossFunction>> losses;
+    std::vector<MarginalFactor> factors;
+    std::map<const double*, const ceres::Manifold*> manifold_of;
+    std::map<const double*, int> size_of;
+    for (auto& f : window_) {
+      manifold_of[f->pose] = pose_manifold_.get();
+      size_of[f->pose] = 7;
+      size_of[f->sb] = 9;
+    }
+    manifold_of[ex_] = pose_manifold_.get();
+    size_of[ex_] = 7;
+    size_of[td_] = 1;
+    if (!prior_->prior.empty()) {
+      costs.push_back(std::make_unique<PriorFactor>(prior_->prior));
+      MarginalFactor mf{costs.back().get(), nullptr, prior_->prior.blocks, {}};
+      for (std::size_t k = 0; k < mf.blocks.size(); ++k)
+        if (mf.blocks[k] == f0.pose || mf.blocks[k] == f0.sb) mf.remove.push_back(int(k));
+      factors.push_back(std::move(mf));
+    }
+    const Eigen::Vector3d g_w(0, 0, -options_.g_norm);
+    if (f1.imu) {
+      costs.push_back(std::make_unique<ImuFactor>(f1.imu.get(), g_w));
+      factors.push_back({costs.back().get(), nullptr, {f0.pose, f0.sb, f1.pose, f1.sb}, {0, 1}});
+    }
+    const double sigma = options_.bearing_sigma_deg * kDeg;
+    for (auto& [id, lm] : landmarks_) {
+      if (!lm.has_depth || lm.obs.size() < 2 || lm.obs.front().frame_id != f0.id) continue;
+      size_of[&lm.inv_depth] = 1;
+      const Observation& oa = lm.obs.front();
+      for (std::size_t j = 1; j < lm.obs.size(); ++j) {
+        Frame* fj = frameById(lm.obs[j].frame_id);
+        costs.emplace_back(BearingResidual::create(oa.f, lm.obs[j].f, oa.fdot, lm.obs[j].fdot, td0_, td0_, sigma));
+        losses.push_back(std::make_unique<ceres::CauchyLoss>(options_.loss_scale_sigma));
+        factors.push_back({costs.back().get(), losses.back().get(), {f0.pose, fj->pose, ex_, &lm.inv_depth, td_}, {0, 3}});
+      }
+    }
+    prior_->prior = marginalize(factors, manifold_of, size_of);
+  }
+  // Landmarks anchored in the removed frame move to their next observation.
+  const Eigen::Isometry3d T_wc0 = T_world_cam(f0);
+  for (auto it = landmarks_.begin(); it != landmarks_.end();) {
+    Landmark& lm = it->second;
+    if (lm.obs.front().frame_id != f0.id) {
+      ++it;
+      continue;
+    }
+    if (lm.obs.size() < 2) {
+      it = landmarks_.erase(it);
+      continue;
+    }
+    if (lm.has_depth) {
+      const Eigen::Vector3d X_w = T_wc0 * (lm.obs.front().f / lm.inv_depth);
+      const Frame* na = frameById(lm.obs[1].frame_id);
+      const Eigen::Vector3d X_c = T_world_cam(*na).inverse() * X_w;
+      lm.has_depth = X_c.dot(lm.obs[1].f) > 0 && X_c.norm() >= options_.min_depth_m;
+      if (lm.has_depth) lm.inv_depth = 1.0 / X_c.norm();
+    }
+    lm.obs.erase(lm.obs.begin());
+    ++it;
+  }
+  f1.imu.reset();
+  window_.pop_front();
+}
+
+void Estimator::dropSecondNewest() {
+  const std::size_t n = window_.size();
+  Frame& b = *window_[n - 3];
+  Frame& s = *window_[n - 2];
+  Frame& nw = *window_[n - 1];
+  if (initialized_ && (prior_->prior.involves(s.pose) || prior_->prior.involves(s.sb))) {
+    std::map<const double*, const ceres::Manifold*> manifold_of;
+    std::map<const double*, int> size_of;
+    for (auto& f : window_) {
+      manifold_of[f->pose] = pose_manifold_.get();
+      size_of[f->pose] = 7;
+      size_of[f->sb] = 9;
+    }
+    manifold_of[ex_] = pose_manifold_.get();
+    size_of[ex_] = 7;
+    size_of[td_] = 1;
+    PriorFactor pf(prior_->prior);
+    MarginalFactor mf{&pf, nullptr, prior_->prior.blocks, {}};
+    for (std::size_t k = 0; k < mf.blocks.size(); ++k)
+      if (mf.blocks[k] == s.pose || mf.blocks[k] == s.sb) mf.remove.push_back(int(k));
+    prior_->prior = marginalize({mf}, manifold_of, size_of);
+  }
+  // The newest frame's IMU interval now starts at b.
+  if (nw.imu && s.imu) {
+    auto pre = std::make_shared<Preintegration>(s.imu->linearizedBa(), s.imu->linearizedBg(), options_.imu_noise);
+    if (pre->integrate(imu_, b.t_imu_ns, nw.t_imu_ns)) nw.imu = pre;
+  }
+  const Eigen::Isometry3d T_wcs = T_world_cam(s);
+  for (auto it = landmarks_.begin(); it != landmarks_.end();) {
+    Landmark& lm = it->second;
+    auto o = std::find_if(lm.obs.begin(), lm.obs.end(), [&](const Observation& x) { return x.frame_id == s.id; });
+    if (o == lm.obs.end()) {
+      ++it;
+      continue;
+    }
+    if (o == lm.obs.begin()) {
+      if (lm.obs.size() < 2) {
+        it = landmarks_.erase(it);
+        continue;
+      }
+      if (lm.has_depth) {
+        const Eigen::Vector3d X_w = T_wcs * (o->f / lm.inv_depth);
+        const Frame* na = frameById(lm.obs[1].frame_id);
+        const Eigen::Vector3d X_c = T_world_cam(*na).inverse() * X_w;
+        lm.has_depth = X_c.dot(lm.obs[1].f) > 0 && X_c.norm() >= options_.min_depth_m;
+        if (lm.has_depth) lm.inv_depth = 1.0 / X_c.norm();
+      }
+    }
+    lm.obs.erase(o);
+    ++it;
+  }
+  window_.erase(window_.begin() + std::ptrdiff_t(n - 2));
+}
+
+void Estimator::reset() {
+  window_.clear();
+  landmarks_.clear();
+  prior_->prior = MarginalPrior();
+  if (initialized_) place_on_last_good_ = have_last_good_;
+  initialized_ = false;
+}
+
+void Estimator::fillState(FrameResult* out) const {
+  const Frame& f = *window_.back();
+  out->has_state = true;
+  out->q_world_body = rotOf(f.pose);
+  out->p_world_body = posOf(f.pose);
+  out->v_world = Eigen::Vector3d(f.sb);
+  out->b_a = Eigen::Vector3d(f.sb + 3);
+  out->b_g = Eigen::Vector3d(f.sb + 6);
+  out->td_s = td_[0];
+}
+
+}  // namespace palsim::vio

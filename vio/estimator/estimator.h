@@ -1,0 +1,193 @@
+// The VIO pipeline: front end -> initialization -> sliding-window optimization with
+// marginalization, fed IMU samples and images in time order (DESIGN.md §7).
+//
+// Per image (addImage):
+//  1. The front end tracks features (vio/frontend); the IMU between the previous frame and this one
+//     is pre-integrated (vio/imu) on the IMU clock, t_imu = t_image + td.
+//  2. Before initialization the window fills with frames; once it holds window_size + 1 frames,
+//     vio/init tries vision-only SfM on bearings + visual-inertial alignment on it. Failure is an
+//     answer: the window slides on and the next frame tries again.
+//  3. Initialized: new landmarks are triangulated from the window's poses (anchored at their first
+//     window frame, inverse distance along the anchor bearing), then the window is optimized with
+//     Ceres: the marginalization prior, the IMU factors between consecutive frames, and the
+//     tangent-plane bearing factors (vio/backend), a fixed iteration budget (never seconds), one
+//     solver thread, so reruns are byte-identical. The free gauge (position and yaw) is held by
+//     moving the solution back onto the oldest frame's previous position and yaw after each solve.
+//  4. Landmarks with a non-positive or implausible depth, or an observation whose angular error
+//     exceeds the threshold, are removed (and their tracks ignored from then on).
+//  5. Failure detection: biases or velocity beyond bounds, too few landmarks, a jump in position or
+//     orientation -> the window is reset, the frame reports kFailed with the reason, and
+//     initialization starts again; the trajectory carries on from the last good pose (the new world
+//     is placed on the last good position and yaw).
+//  6. The window slides: when the second-newest frame has enough rotation-compensated parallax to
+//     the frame before it (or too few features in common), it is a keyframe and the oldest frame is
+//     marginalized into the prior (Schur complement); otherwise the second-newest frame is dropped
+//     (its visual observations discarded, its IMU interval merged into the newest's).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ceres {
+class Manifold;
+}
+
+#include <opencv2/core.hpp>
+
+#include "sim/camera/camera.h"
+#include "sim/io/euroc.h"
+#include "vio/frontend/tracker.h"
+#include "vio/imu/preintegration.h"
+#include "vio/init/initializer.h"
+
+namespace palsim::vio {
+
+struct EstimatorOptions {
+  TrackerOptions tracker;
+  InitOptions init;
+  ImuNoise imu_noise;            ///< continuous-time densities (Kalibr units)
+  double g_norm = 9.81;          ///< |g| [m/s²]
+  int window_size = 10;          ///< keyframes in the window (plus the newest frame)
+  /// Second-newest frame is a keyframe when the mean rotation-compensated parallax of its features
+  /// to the frame before it reaches this [deg], or fewer than keyframe_min_common features are common.
+  double keyframe_parallax_deg = 1.0;
+  int keyframe_min_common = 50;
+  double bearing_sigma_deg = 0.02;   ///< the tracker's bearing noise (measured), whitens the bearing factor
+  double loss_scale_sigma = 2.0;     ///< Cauchy loss scale, in units of bearing_sigma
+  int max_iterations = 8;            ///< solver budget per frame (iterations, not seconds)
+  /// An IMU interval is re-integrated when its start frame's gyro bias moved so far that the first-
+  /// order correction rotates the interval by more than this [rad] (vio/imu needsRepropagation).
+  double repropagate_threshold_rad = 1e-3;
+  double triangulation_min_parallax_deg = 1.0;
+  double outlier_threshold_deg = 0.3;  ///< angular error of an observation after the solve
+  double min_depth_m = 0.1, max_depth_m = 200;
+  // Failure detection.
+  double max_acc_bias = 2.0;    ///< |b_a| [m/s²]
+  double max_gyro_bias = 0.5;   ///< |b_g| [rad/s]
+  double max_speed = 20;        ///< |v| [m/s]
+  double max_jump_m = 1.0;      ///< position change of the newest frame in one frame [m]
+  double max_jump_deg = 30;     ///< orientation change beyond the IMU's prediction in one frame [deg]
+  int min_landmarks = 10;       ///< landmarks with depth in the window
+  // Parameter blocks in place, held constant (online estimation comes with the real-data issue).
+  bool estimate_td = false;
+  bool estimate_extrinsic = false;
+
+  /// Throws std::invalid_argument naming the field and what was expected.
+  void validate() const;
+};
+
+enum class FrameStatus { kInitializing, kInitialized, kTracking, kFailed };
+const char* toString(FrameStatus s);
+
+struct FrameTiming {
+  double frontend_ms = 0, backend_ms = 0, total_ms = 0;
+  double init_ms = 0, solve_ms = 0, marginalize_ms = 0;
+};
+
+/// The estimate at one frame.
+struct FrameResult {
+  std::int64_t t_ns = 0;      ///< image stamp (camera clock)
+  std::int64_t t_imu_ns = 0;  ///< t_ns + td
+  FrameStatus status = FrameStatus::kInitializing;
+  std::string message;        ///< why it failed / why initialization did not succeed (may be empty)
+  bool keyframe = false;      ///< this frame became a keyframe (decided when it was second newest: set on the frame that follows)
+  bool has_state = false;     ///< the fields below are valid
+  Eigen::Quaterniond q_world_body = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d p_world_body = Eigen::Vector3d::Zero(), v_world = Eigen::Vector3d::Zero();
+  Eigen::Vector3d b_a = Eigen::Vector3d::Zero(), b_g = Eigen::Vector3d::Zero();
+  double td_s = 0;
+  int features = 0, features_neg = 0;  ///< tracked features, of them with bearing z < 0
+  int landmarks = 0;                   ///< landmarks with a depth in the window
+  FrameTiming timing;
+};
+
+/// The window's states right after an initialization succeeded (for the ground-truth report).
+struct InitRecord {
+  int index = 0;  ///< 0 for the first initialization, 1, 2, ... after failures
+  struct Row {
+    std::int64_t t_ns = 0, t_imu_ns = 0;
+    Eigen::Quaterniond q_world_body = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d p_world_body = Eigen::Vector3d::Zero(), v_world = Eigen::Vector3d::Zero();
+    Eigen::Vector3d b_a = Eigen::Vector3d::Zero(), b_g = Eigen::Vector3d::Zero();
+  };
+  std::vector<Row> rows;
+};
+
+class Estimator {
+ public:
+  /// T_body_cam: X_body = T_body_cam X_cam; td_s: t_imu = t_image + td. Options are validated.
+  Estimator(const camera::Camera& camera, const Eigen::Isometry3d& T_body_cam, double td_s,
+            const EstimatorOptions& options);
+  ~Estimator();
+
+  /// IMU samples in time order (IMU clock); every sample up to (and one past) an image's t_imu must
+  /// be given before that image.
+  void addImu(const ImuSample& sample);
+  /// One image (camera clock, strictly increasing; 8-bit gray of the calibration's size).
+  FrameResult addImage(std::int64_t t_ns, const cv::Mat& image);
+
+  /// Initializations so far (the window right after each).
+  const std::vector<InitRecord>& initRecords() const { return init_records_; }
+  const EstimatorOptions& options() const { return options_; }
+
+ private:
+  struct Observation {
+    std::int64_t frame_id;
+    Eigen::Vector3d f, fdot;
+  };
+  struct Landmark {
+    std::vector<Observation> obs;  ///< in window-frame order; obs.front() is the anchor
+    double inv_depth = 0;
+    bool has_depth = false;
+  };
+  struct Frame {
+    std::int64_t id = 0, t_ns = 0, t_imu_ns = 0;
+    double pose[7] = {0, 0, 0, 0, 0, 0, 1};
+    double sb[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    std::shared_ptr<Preintegration> imu;  ///< from the previous window frame; null for the first
+    Eigen::Vector3d t_imu_rot_prev = Eigen::Vector3d::Zero();
+  };
+
+  Frame* frameById(std::int64_t id);
+  Eigen::Isometry3d T_world_cam(const Frame& f) const;
+  bool tryInitialize(FrameResult* out);
+  void triangulateNew();
+  void optimize();
+  void removeOutliers();
+  std::string detectFailure(const FrameResult& prev) const;
+  void slideWindow();
+  void marginalizeOldest();
+  void dropSecondNewest();
+  void reset();
+  void fillState(FrameResult* out) const;
+  double secondNewestParallaxDeg(int* common) const;
+
+  camera::Camera camera_;
+  EstimatorOptions options_;
+  Tracker tracker_;
+  double ex_[7];  ///< T_body_cam block: p_body_cam, q_body_cam (x, y, z, w)
+  double td_[1];
+  double td0_;
+  std::vector<ImuSample> imu_;
+  std::deque<std::unique_ptr<Frame>> window_;
+  std::map<std::int64_t, Landmark> landmarks_;
+  std::map<std::int64_t, bool> ignored_;  ///< track ids removed as outliers
+  struct Prior;
+  std::unique_ptr<Prior> prior_;
+  std::unique_ptr<ceres::Manifold> pose_manifold_;
+  bool initialized_ = false;
+  std::int64_t next_frame_id_ = 0;
+  std::vector<InitRecord> init_records_;
+  FrameResult last_good_;
+  bool have_last_good_ = false;
+  bool place_on_last_good_ = false;
+};
+
+}  // namespace palsim::vio
