@@ -435,7 +435,7 @@ VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir,
   s.td_true = sequenceTd(seq_dir);
 
   // Run files (read all before scoring: a bad file fails early).
-  s.est_path = (run / "est.tum").string();
+  s.est_path = (run / options.est_file).string();
   if (!fs::exists(s.est_path, ec))
     throw EvalError(s.est_path +
                     ": missing (expected the estimate's trajectory, TUM 't_s tx ty tz qx qy qz qw')");

@@ -125,6 +125,8 @@ struct VioReportOptions {
   double scale_window_s = 10;              ///< sliding window of the scale drift [s]
   double min_scale_window_spread_m = 0.1;  ///< scale-drift windows spreading less are skipped [m]
   double timing_bin_ms = 0;                ///< ms_total histogram bin; 0 = automatic (40 bins up to p99.5)
+  /// The trajectory's file name inside the run folder (`palsim vio --out NAME.tum` may rename it).
+  std::string est_file = "est.tum";
 
   /// EvalError naming the field (and trajectory.validate()'s message).
   void validate() const;

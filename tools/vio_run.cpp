@@ -15,6 +15,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "eval/vio_report.h"
 #include "sim/io/euroc.h"
 #include "sim/sequence/config.h"
 #include "tools/cli_common.h"
@@ -123,7 +124,7 @@ std::string framesCsv(const std::vector<vio::FrameResult>& frames) {
     vec(f.b_g);
     s += ',' + (f.has_state ? fmt(f.td_s) : std::string("nan"));
     s += ',' + fmt(f.timing.init_ms) + ',' + fmt(f.timing.solve_ms) + ',' + fmt(f.timing.marginalize_ms) + ',';
-    std::string m = f.message;
+    std::string m = f.message.empty() ? "-" : f.message;  // "-": nothing to say (an empty last field reads as absent)
     std::replace(m.begin(), m.end(), ',', ';');
     s += m + '\n';
   }
@@ -281,18 +282,21 @@ void runVioCommand(const VioCliOptions& o) {
   std::printf("wrote %s, %s, %s, %s\n", o.out.c_str(), (dir / "frames.csv").c_str(), (dir / "init.csv").c_str(),
               (dir / "vio.yaml").c_str());
 
-  // Against the ground truth, when SEQ has it.
-  const fs::path gt_path = fs::path(o.seq) / "groundtruth.tum";
-  if (fs::exists(gt_path) && est.size() >= 3) {
-    const trajectories::PoseList gt = trajectories::readTumFile(gt_path.string());
-    const trajectories::EvalResult e = trajectories::evaluate(gt, est);
-    std::printf("ate_m=%.4f rpe_t_pct=%.3f rpe_r_deg_per_m=%.4f poses=%zu frames_ms_mean=%.2f\n", e.ate_m.rmse,
-                e.rpe_t_pct, e.rpe_r_deg_per_m, e.matches.size(), [&] {
-                  double t = 0;
-                  for (const auto& f : r.frames) t += f.timing.total_ms;
-                  return t / double(std::max<std::size_t>(1, r.frames.size()));
-                }());
+  // Against the ground truth, when SEQ has it: the table of `palsim eval-vio`, its summary line last.
+  const bool has_truth = fs::exists(fs::path(o.seq) / "groundtruth.tum") &&
+                         fs::exists(fs::path(o.seq) / "mav0/state_groundtruth_estimate0/data.csv");
+  if (has_truth) {
+    eval::VioReportOptions ro;
+    ro.est_file = out.filename().string();
+    const eval::VioRunScore score = eval::scoreVioRun(o.seq, dir.string(), ro);
+    if (!o.report.empty()) eval::writeVioReport(score, o.report);
+    std::fputs(score.table().c_str(), stdout);
+    if (!o.report.empty()) std::printf("\nwrote %s/index.html (report.json and the pictures beside it)\n", o.report.c_str());
+    std::printf("%s\n", score.summaryLine().c_str());
+  } else if (!o.report.empty()) {
+    throw InputError("--report: " + o.seq + " has no ground truth (groundtruth.tum, mav0/state_groundtruth_estimate0/)");
   }
+  std::fflush(stdout);
 }
 
 // Images decoded beforehand (I/O is not the estimator's), then the whole sequence through the
