@@ -194,6 +194,7 @@ void visit(VioConfig& c, V& v) {
   v("window_size", e.window_size, "keyframes in the window (plus the newest frame)");
   v("keyframe_parallax_deg", e.keyframe_parallax_deg, "rotation-compensated mean parallax that makes a keyframe [deg]");
   v("keyframe_min_common", e.keyframe_min_common, "fewer common features also make a keyframe");
+  v("init_keyframe_spacing_s", e.init_keyframe_spacing_s, "before initialization keyframes are also this far apart in time [s]");
   v("bearing_sigma_deg", e.bearing_sigma_deg, "bearing noise that whitens the visual factor [deg]");
   v("loss_scale_sigma", e.loss_scale_sigma, "Cauchy loss scale [sigmas]");
   v("max_iterations", e.max_iterations, "solver iterations per frame (a count, never a time)");

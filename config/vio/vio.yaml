@@ -114,12 +114,14 @@ window:
   keyframe_parallax_deg: 1.0
   # fewer common features also make a keyframe
   keyframe_min_common: 50
+  # before initialization keyframes are also this far apart in time [s]
+  init_keyframe_spacing_s: 0.1
   # bearing noise that whitens the visual factor [deg]
   bearing_sigma_deg: 0.02
   # Cauchy loss scale [sigmas]
   loss_scale_sigma: 2.0
   # solver iterations per frame (a count, never a time)
-  max_iterations: 8
+  max_iterations: 4
   # re-integrate an IMU interval when the gyro bias moved it this far [rad]
   repropagate_threshold_rad: 0.001
   # new landmarks need this ray angle [deg]

@@ -89,7 +89,7 @@ class EstimatorOnSequence : public ::testing::Test {
     return r.scored && r.finite && r.failures == 0 && r.init_s <= kMaxInitS && r.eval.ate_m.rmse <= kMaxAteM &&
            r.eval.rpe_t_pct <= kMaxRpeTPct && r.eval.rpe_r_deg_per_m <= kMaxRpeRDegPerM;
   }
-  static constexpr double kMaxInitS = 3.0, kMaxAteM = 0.025, kMaxRpeTPct = 1.0, kMaxRpeRDegPerM = 0.3;
+  static constexpr double kMaxInitS = 2.0, kMaxAteM = 0.01, kMaxRpeTPct = 0.5, kMaxRpeRDegPerM = 0.15;
 
   static fs::path root_;
   static io::EurocSequence seq_;
@@ -125,17 +125,22 @@ TEST_F(EstimatorOnSequence, MeetsTheBoundsAgainstGroundTruth) {
   EXPECT_LE(r.eval.rpe_r_deg_per_m, kMaxRpeRDegPerM);
 }
 
+// Serial on one thread, pipelined (front end on its own thread) on two: the same bytes.
 TEST_F(EstimatorOnSequence, ByteIdenticalOnOneAndTwoThreads) {
   const int threads = cv::getNumThreads();
   cv::setNumThreads(1);
   vio::SequenceVioOptions o;
   o.end_frame = 150;
+  o.pipelined = false;
   const std::string a = dump(vio::runVio(seq_, o));
   cv::setNumThreads(2);
+  o.pipelined = true;
   const std::string b = dump(vio::runVio(seq_, o));
+  const std::string c = dump(vio::runVio(seq_, o));
   cv::setNumThreads(threads);
-  EXPECT_FALSE(a.empty());
+  EXPECT_NE(a.find("tracking"), std::string::npos);  // it initialized within the 150 frames
   EXPECT_EQ(a, b);
+  EXPECT_EQ(b, c);
 }
 
 // Each broken convention must take the run outside the bounds the correct one meets.

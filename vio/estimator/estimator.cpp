@@ -56,6 +56,7 @@ void EstimatorOptions::validate() const {
   check(window_size >= 4 && window_size <= 50, "window_size", "an integer in [4, 50]");
   check(std::isfinite(keyframe_parallax_deg) && keyframe_parallax_deg >= 0, "keyframe_parallax_deg", ">= 0 [deg]");
   check(keyframe_min_common >= 0, "keyframe_min_common", ">= 0");
+  check(std::isfinite(init_keyframe_spacing_s) && init_keyframe_spacing_s >= 0, "init_keyframe_spacing_s", ">= 0 [s]");
   check(std::isfinite(bearing_sigma_deg) && bearing_sigma_deg > 0, "bearing_sigma_deg", "> 0 [deg]");
   check(std::isfinite(loss_scale_sigma) && loss_scale_sigma > 0, "loss_scale_sigma", "> 0");
   check(max_iterations >= 1 && max_iterations <= 1000, "max_iterations", "an integer in [1, 1000]");
@@ -92,12 +93,8 @@ Estimator::Estimator(const camera::Camera& camera, const Eigen::Isometry3d& T_bo
 Estimator::~Estimator() = default;
 
 void Estimator::addImu(const ImuSample& s) {
-  imu_.push_back(s);
-  io::ImuSample t;
-  t.t_ns = s.t_ns;
-  t.gyro_radps = s.gyr;
-  t.accel_mps2 = s.acc;
-  tracker_.addImu(t);
+  addImuBackend(s);
+  addImuFrontend(s);
 }
 
 Estimator::Frame* Estimator::frameById(std::int64_t id) {
@@ -117,13 +114,28 @@ Eigen::Isometry3d Estimator::T_world_cam(const Frame& f) const {
 
 FrameResult Estimator::addImage(std::int64_t t_ns, const cv::Mat& image) {
   const auto t_start = std::chrono::steady_clock::now();
+  TrackedFrame tf = tracker_.track(t_ns, image);
+  return addTracked(std::move(tf), msSince(t_start));
+}
+
+void Estimator::addImuFrontend(const ImuSample& s) {
+  io::ImuSample t;
+  t.t_ns = s.t_ns;
+  t.gyro_radps = s.gyr;
+  t.accel_mps2 = s.acc;
+  tracker_.addImu(t);
+}
+
+void Estimator::addImuBackend(const ImuSample& s) { imu_.push_back(s); }
+
+FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
+  const auto t_back = std::chrono::steady_clock::now();
+  const std::int64_t t_ns = tf.t_ns;
   FrameResult out;
   out.t_ns = t_ns;
   out.t_imu_ns = t_ns + std::llround(td0_ * 1e9);
   out.td_s = td_[0];
-  const TrackedFrame tf = tracker_.track(t_ns, image);
-  out.timing.frontend_ms = msSince(t_start);
-  const auto t_back = std::chrono::steady_clock::now();
+  out.timing.frontend_ms = frontend_ms;
 
   auto frame = std::make_unique<Frame>();
   frame->id = next_frame_id_++;
@@ -166,7 +178,10 @@ FrameResult Estimator::addImage(std::int64_t t_ns, const cv::Mat& image) {
 
   const FrameResult prev_out = last_good_;
   if (!initialized_) {
-    if (int(window_.size()) == options_.window_size + 1) {
+    const double span_s =
+        window_.empty() ? 0 : 1e-9 * double(window_.back()->t_imu_ns - window_.front()->t_imu_ns);
+    if (int(window_.size()) == options_.window_size + 1 &&
+        span_s >= 0.999 * options_.window_size * options_.init_keyframe_spacing_s) {
       const auto t_init = std::chrono::steady_clock::now();
       const bool ok = tryInitialize(&out);
       out.timing.init_ms = msSince(t_init);
@@ -200,6 +215,13 @@ FrameResult Estimator::addImage(std::int64_t t_ns, const cv::Mat& image) {
     int common = 0;
     const double parallax = secondNewestParallaxDeg(&common);
     out.keyframe = parallax >= options_.keyframe_parallax_deg || common < options_.keyframe_min_common;
+    if (!initialized_) {
+      // The initialization window spans window_size keyframe intervals of at least this much time:
+      // the visual-inertial alignment needs the accelerations of a longer stretch than 11 frames.
+      const std::size_t n = window_.size();
+      const double dt_s = 1e-9 * double(window_[n - 2]->t_imu_ns - window_[n - 3]->t_imu_ns);
+      out.keyframe = out.keyframe && dt_s >= options_.init_keyframe_spacing_s;
+    }
     if (out.keyframe)
       marginalizeOldest();
     else
@@ -216,7 +238,7 @@ FrameResult Estimator::addImage(std::int64_t t_ns, const cv::Mat& image) {
 
   for (const auto& [id, lm] : landmarks_) out.landmarks += lm.has_depth && lm.obs.size() >= 2;
   out.timing.backend_ms = msSince(t_back);
-  out.timing.total_ms = msSince(t_start);
+  out.timing.total_ms = out.timing.frontend_ms + out.timing.backend_ms;
   return out;
 }
 

@@ -59,9 +59,15 @@ struct EstimatorOptions {
   /// to the frame before it reaches this [deg], or fewer than keyframe_min_common features are common.
   double keyframe_parallax_deg = 1.0;
   int keyframe_min_common = 50;
+  /// Before initialization a keyframe also needs this much time since the previous one [s], so the
+  /// window the alignment sees spans window_size times it (1 s by default; 11 frames of fast motion
+  /// at 30 Hz, 0.37 s, left the scale 20 % off on a test sequence).
+  double init_keyframe_spacing_s = 0.1;
   double bearing_sigma_deg = 0.02;   ///< the tracker's bearing noise (measured), whitens the bearing factor
   double loss_scale_sigma = 2.0;     ///< Cauchy loss scale, in units of bearing_sigma
-  int max_iterations = 8;            ///< solver budget per frame (iterations, not seconds)
+  /// Solver budget per frame (iterations, never seconds). 4: on the default sequences as accurate as 8
+  /// (ATE 1.6 vs 1.9 mm on the 30 s one) at 0.75 of the solve time.
+  int max_iterations = 4;
   /// An IMU interval is re-integrated when its start frame's gyro bias moved so far that the first-
   /// order correction rotates the interval by more than this [rad] (vio/imu needsRepropagation).
   double repropagate_threshold_rad = 1e-3;
@@ -105,7 +111,7 @@ struct FrameResult {
   double td_s = 0;
   int features = 0, features_neg = 0;  ///< tracked features, of them with bearing z < 0
   int landmarks = 0;                   ///< landmarks with a depth in the window
-  FrameTiming timing;
+  FrameTiming timing;  ///< total_ms = frontend_ms + backend_ms (the work; a pipelined run overlaps them)
 };
 
 /// The window's states right after an initialization succeeded (for the ground-truth report).
@@ -132,6 +138,16 @@ class Estimator {
   void addImu(const ImuSample& sample);
   /// One image (camera clock, strictly increasing; 8-bit gray of the calibration's size).
   FrameResult addImage(std::int64_t t_ns, const cv::Mat& image);
+
+  // The same in two stages, for a caller that runs the front end of frame k+1 on one thread while
+  // the back end works on frame k on another (the front end never depends on the back end, so the
+  // results are those of addImu/addImage, bit for bit). The front-end stage: addImuFrontend and
+  // tracker().track(); the back-end stage: addImuBackend and addTracked, in the same orders.
+  void addImuFrontend(const ImuSample& sample);
+  void addImuBackend(const ImuSample& sample);
+  Tracker& tracker() { return tracker_; }
+  /// The back end on one tracked frame; frontend_ms is reported as the front end's time.
+  FrameResult addTracked(TrackedFrame tracked, double frontend_ms);
 
   /// Initializations so far (the window right after each).
   const std::vector<InitRecord>& initRecords() const { return init_records_; }

@@ -3,11 +3,32 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 #include "vio/frontend/sequence_frontend.h"
 
 namespace palsim::vio {
+
+namespace {
+
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+ImuSample toVio(const io::ImuSample& s) {
+  ImuSample x;
+  x.t_ns = s.t_ns;
+  x.acc = s.accel_mps2;
+  x.gyr = s.gyro_radps;
+  return x;
+}
+
+}  // namespace
 
 SequenceVioResult runVio(const io::EurocSequence& seq, const SequenceVioOptions& options) {
   if (!seq.calibration) throw FrontendError(seq.root + ": no calibration (calib/ or --calib)");
@@ -18,6 +39,9 @@ SequenceVioResult runVio(const io::EurocSequence& seq, const SequenceVioOptions&
   if (first < 0 || first >= end)
     throw FrontendError(seq.root + ": frame range " + std::to_string(first) + ":" + std::to_string(end) +
                         " is empty (the sequence has " + std::to_string(n_images) + " images)");
+  if (options.images && std::int64_t(options.images->size()) != end - first)
+    throw std::invalid_argument("runVio: " + std::to_string(options.images->size()) + " images given for " +
+                                std::to_string(end - first) + " frames");
   const auto& cam = seq.calibration->camera;
   Eigen::Isometry3d T_body_cam = Eigen::Isometry3d::Identity();
   T_body_cam.linear() = seq.T_body_cam.topLeftCorner<3, 3>();
@@ -25,30 +49,100 @@ SequenceVioResult runVio(const io::EurocSequence& seq, const SequenceVioOptions&
   Estimator est(cam, T_body_cam, seq.td_s, options.estimator);
   SequenceVioResult result;
   result.frames.reserve(std::size_t(end - first));
+
+  // Before image k: every IMU sample up to its t_imu and the first one after it (to interpolate at
+  // t_imu), i.e. samples [0, imu_end[k]).
   const std::int64_t td_ns = std::llround(seq.td_s * 1e9);
-  std::size_t next_imu = 0;
-  auto feed = [&](const io::ImuSample& s) {
-    ImuSample x;
-    x.t_ns = s.t_ns;
-    x.acc = s.accel_mps2;
-    x.gyr = s.gyro_radps;
-    est.addImu(x);
-  };
-  for (std::int64_t k = first; k < end; ++k) {
-    const io::EurocImage& im = seq.images[std::size_t(k)];
-    const std::int64_t t_imu = im.t_ns + td_ns;
-    while (next_imu < seq.imu.size() && seq.imu[next_imu].t_ns <= t_imu) feed(seq.imu[next_imu++]);
-    if (next_imu < seq.imu.size()) feed(seq.imu[next_imu++]);  // the one after, to interpolate at t_imu
-    if (options.images) {
-      result.frames.push_back(est.addImage(im.t_ns, (*options.images)[std::size_t(k - first)]));
-    } else {
-      const auto t0 = std::chrono::steady_clock::now();
-      const cv::Mat img = readFrontendImage(im.path, cam.width(), cam.height());
-      result.read_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      result.frames.push_back(est.addImage(im.t_ns, img));
+  std::vector<std::size_t> imu_end(std::size_t(end - first));
+  {
+    std::size_t next = 0;
+    for (std::int64_t k = first; k < end; ++k) {
+      const std::int64_t t_imu = seq.images[std::size_t(k)].t_ns + td_ns;
+      while (next < seq.imu.size() && seq.imu[next].t_ns <= t_imu) ++next;
+      if (next < seq.imu.size()) ++next;
+      imu_end[std::size_t(k - first)] = next;
     }
-    if (options.progress) options.progress(k - first + 1, end - first);
   }
+  double read_ms = 0;
+  auto image = [&](std::int64_t k) {
+    if (options.images) return (*options.images)[std::size_t(k - first)];
+    const auto t0 = std::chrono::steady_clock::now();
+    cv::Mat img = readFrontendImage(seq.images[std::size_t(k)].path, cam.width(), cam.height());
+    read_ms += msSince(t0);
+    return img;
+  };
+
+  if (!options.pipelined) {
+    std::size_t fed = 0;
+    for (std::int64_t k = first; k < end; ++k) {
+      for (; fed < imu_end[std::size_t(k - first)]; ++fed) est.addImu(toVio(seq.imu[fed]));
+      const cv::Mat img = image(k);
+      result.frames.push_back(est.addImage(seq.images[std::size_t(k)].t_ns, img));
+      if (options.progress) options.progress(k - first + 1, end - first);
+    }
+  } else {
+    // Front end on its own thread, one or two frames ahead of the back end (this thread).
+    struct Item {
+      TrackedFrame tracked;
+      double frontend_ms = 0;
+    };
+    std::mutex m;
+    std::condition_variable cv_push, cv_pop;
+    std::deque<Item> queue;
+    bool stop = false, done = false;
+    std::exception_ptr error;
+    std::thread frontend([&] {
+      try {
+        std::size_t fed = 0;
+        for (std::int64_t k = first; k < end; ++k) {
+          for (; fed < imu_end[std::size_t(k - first)]; ++fed) est.addImuFrontend(toVio(seq.imu[fed]));
+          const cv::Mat img = image(k);
+          const auto t0 = std::chrono::steady_clock::now();
+          Item it{est.tracker().track(seq.images[std::size_t(k)].t_ns, img), 0};
+          it.frontend_ms = msSince(t0);
+          std::unique_lock<std::mutex> lock(m);
+          cv_push.wait(lock, [&] { return stop || queue.size() < 2; });
+          if (stop) return;
+          queue.push_back(std::move(it));
+          cv_pop.notify_one();
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(m);
+        error = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lock(m);
+      done = true;
+      cv_pop.notify_one();
+    });
+    try {
+      std::size_t fed = 0;
+      for (std::int64_t k = first; k < end; ++k) {
+        Item it;
+        {
+          std::unique_lock<std::mutex> lock(m);
+          cv_pop.wait(lock, [&] { return !queue.empty() || done; });
+          if (queue.empty()) break;  // the front end stopped early (its error is rethrown below)
+          it = std::move(queue.front());
+          queue.pop_front();
+          cv_push.notify_one();
+        }
+        for (; fed < imu_end[std::size_t(k - first)]; ++fed) est.addImuBackend(toVio(seq.imu[fed]));
+        result.frames.push_back(est.addTracked(std::move(it.tracked), it.frontend_ms));
+        if (options.progress) options.progress(k - first + 1, end - first);
+      }
+    } catch (...) {
+      {
+        std::lock_guard<std::mutex> lock(m);
+        stop = true;
+        cv_push.notify_one();
+      }
+      frontend.join();
+      throw;
+    }
+    frontend.join();
+    if (error) std::rethrow_exception(error);
+  }
+  result.read_ms = read_ms;
   result.inits = est.initRecords();
   return result;
 }

@@ -22,6 +22,9 @@ struct SequenceVioOptions {
   const std::vector<cv::Mat>* images = nullptr;
   /// Called after each frame with (frames done, frames total).
   std::function<void(std::int64_t, std::int64_t)> progress;
+  /// The front end of frame k+1 runs on a second thread while the back end works on frame k (the
+  /// front end does not depend on the back end: the results are identical either way, bit for bit).
+  bool pipelined = true;
 };
 
 struct SequenceVioResult {
