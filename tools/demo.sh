@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Set-up, build, then the main job: the lens table of the built-in PAL calibration and its mask, one
-# rendered frame of the built-in room, then a short PALVIO-like sequence, its evaluation, and the VIO
-# front end on it with every track scored against the exact ground truth. (Later: the full VIO.)
+# Set-up, build, then the main job end to end: the built-in PAL camera and one rendered frame of the
+# built-in room; a 15 s PALVIO-like sequence; the in-tree VIO on it, scored against the exact ground
+# truth (ATE/RPE, initialization, biases, velocity, timing) with its report; the same trajectory
+# through `palsim eval`; and the front end's tracks scored one by one.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh
@@ -15,13 +16,18 @@ echo
 echo "== One frame of the built-in PALVIO-like room, 4 spp =="
 build/bin/palsim render --spp 4 --out build/demo/pal_room.png --depth build/demo/pal_room_range.exr
 echo
-echo "== A 3 s PALVIO-like sequence (default config) =="
-rm -rf build/demo/sequence
-build/bin/palsim generate --out build/demo/sequence --duration 3
+echo "== A 15 s PALVIO-like sequence (the default config at 1 spp) =="
+rm -rf build/demo/sequence build/demo/vio
+build/bin/palsim generate config/sequences/palvio_demo.yaml --out build/demo/sequence --duration 15
 echo
-echo "== Its ground truth scored against itself (ATE 0 by construction) =="
-build/bin/palsim eval build/demo/sequence build/demo/sequence/groundtruth.tum
+echo "== The VIO on it, scored against the exact ground truth, with its report =="
+build/bin/palsim vio build/demo/sequence --out build/demo/vio/est.tum --report build/demo/vio/report
 echo
-echo "== The VIO front end on it, every track scored against the exact ground truth =="
-build/bin/palsim vio track build/demo/sequence --out build/demo/tracks.csv --overlay build/demo/track_overlay
+echo "== The same trajectory through palsim eval (any estimator's TUM file is scored this way) =="
+build/bin/palsim eval build/demo/sequence build/demo/vio/est.tum --plot build/demo/vio/eval.png
+echo
+echo "== The front end alone, every track scored against the exact ground truth =="
+build/bin/palsim vio track build/demo/sequence --out build/demo/tracks.csv --overlay build/demo/track_overlay -q
+echo
+echo "VIO run: build/demo/vio/ (est.tum, frames.csv, init.csv, vio.yaml), report: build/demo/vio/report/index.html"
 echo "tracks: build/demo/tracks.csv, overlays: build/demo/track_overlay/"

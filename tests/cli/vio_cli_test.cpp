@@ -103,3 +103,99 @@ TEST(VioTrackCli, BandOptionAndBadInput) {
 }
 
 }  // namespace
+
+namespace {
+
+// `palsim vio SEQ`: 4 s of handheld motion at 20 Hz (initializes after about 1 s), no range maps.
+const char* kRunConfig = R"(name: vio_run_cli_test
+seed: 12
+scene: {room_texture_size: 512}
+calibration: PALSIM_SOURCE/config/calib/pal_640x480_camodocal.yaml
+trajectory: {type: palvio_motion, duration_s: 4.0, seed: 7}
+camera: {rate_hz: 20, spp: 1, write_depth: false}
+)";
+
+fs::path runSequenceDir() {
+  return palsim::testing::cachedSequence("vio_run_cli_test_v1", [](const fs::path& out) {
+    const fs::path cfg = out.string() + ".yaml";
+    std::string text = kRunConfig;
+    text.replace(text.find("PALSIM_SOURCE"), 13, PALSIM_SOURCE_DIR);
+    std::ofstream(cfg) << text;
+    const auto r = runPalsim("generate " + cfg.string() + " --out " + out.string() + " -q");
+    fs::remove(cfg);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+  });
+}
+
+std::size_t dataLines(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(in, line)) n += !line.empty() && line[0] != '#';
+  return n;
+}
+
+// The shipped config/vio/vio.yaml is exactly what the defaults print (so it documents them), and
+// reading it back changes nothing.
+TEST(VioRunCli, ShippedConfigIsTheDefaults) {
+  const auto r = runPalsim("vio --print-config");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  std::ifstream in(std::string(PALSIM_SOURCE_DIR) + "/config/vio/vio.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(r.out, ss.str());
+  const auto back = runPalsim("vio --print-config --config " + std::string(PALSIM_SOURCE_DIR) + "/config/vio/vio.yaml");
+  EXPECT_EQ(back.out, r.out);
+}
+
+// A run writes the trajectory, the per-frame csv, the init window and the resolved config, prints the
+// ground-truth table with the summary line last, and writes the report.
+TEST(VioRunCli, RunsScoresAndReports) {
+  const fs::path seq = runSequenceDir();
+  const fs::path out = palsim::testing::freshTempDir("palsim_vio_run", "run");
+  const auto r = runPalsim("vio " + seq.string() + " --out " + (out / "est.tum").string() + " --report " +
+                           (out / "report").string() + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const std::map<std::string, double> m = parseLine(lastLine(r.out));
+  ASSERT_TRUE(m.count("ATE_m")) << lastLine(r.out);
+  EXPECT_LT(m.at("ATE_m"), 0.05) << r.out;
+  EXPECT_EQ(m.at("inits"), 1);
+  EXPECT_EQ(m.at("failures"), 0);
+  EXPECT_EQ(dataLines(out / "frames.csv"), 80u);  // one row per image
+  EXPECT_GT(dataLines(out / "est.tum"), 15u);  // initialized after the 1 s window, well before the end
+  EXPECT_EQ(dataLines(out / "init.csv"), 11u);   // the window: 10 keyframes + the newest
+  EXPECT_TRUE(fs::exists(out / "vio.yaml"));
+  EXPECT_TRUE(fs::exists(out / "report" / "index.html"));
+  EXPECT_TRUE(fs::exists(out / "report" / "report.json"));
+  // The resolved config it wrote reproduces the run.
+  const auto again = runPalsim("vio " + seq.string() + " --config " + (out / "vio.yaml").string() + " --out " +
+                               (out / "again" / "est.tum").string() + " -q");
+  ASSERT_EQ(again.exit_code, 0) << again.out;
+  std::ifstream a(out / "est.tum"), b(out / "again" / "est.tum");
+  std::stringstream sa, sb;
+  sa << a.rdbuf();
+  sb << b.rdbuf();
+  EXPECT_EQ(sa.str(), sb.str());
+  fs::remove_all(out);
+}
+
+// Bad input: a config with an unknown or mistyped key names file, line and key, and nothing is written.
+TEST(VioRunCli, BadConfigNamesFileLineAndKeyAndWritesNothing) {
+  const fs::path dir = palsim::testing::freshTempDir("palsim_vio_run", "bad");
+  std::ofstream(dir / "typo.yaml") << "window:\n  window_size: 10\n  max_iteration: 4\n";
+  std::ofstream(dir / "type.yaml") << "window:\n  window_size: ten\n";
+  const auto r1 = runPalsim("vio " + runSequenceDir().string() + " --config " + (dir / "typo.yaml").string() +
+                            " --out " + (dir / "out" / "est.tum").string());
+  EXPECT_NE(r1.exit_code, 0);
+  EXPECT_NE(r1.out.find("typo.yaml:3: window.max_iteration: unknown key"), std::string::npos) << r1.out;
+  const auto r2 = runPalsim("vio " + runSequenceDir().string() + " --config " + (dir / "type.yaml").string() +
+                            " --out " + (dir / "out" / "est.tum").string());
+  EXPECT_NE(r2.exit_code, 0);
+  EXPECT_NE(r2.out.find("type.yaml:2: window.window_size: expected an integer"), std::string::npos) << r2.out;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  const auto r3 = runPalsim("vio " + (dir / "no_such_sequence").string());
+  EXPECT_NE(r3.exit_code, 0);
+  fs::remove_all(dir);
+}
+
+}  // namespace
