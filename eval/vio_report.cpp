@@ -820,4 +820,9 @@ nlohmann::ordered_json VioRunScore::toJson() const {
   return j;
 }
 
+VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir) {
+  const VioReportOptions options;
+  return scoreVioRun(seq_dir, run_dir, options);
+}
+
 }  // namespace palsim::eval

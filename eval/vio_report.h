@@ -229,7 +229,10 @@ struct VioRunScore {
 /// Reads SEQ's ground truth and RUN's files and scores them (see the top). EvalError for a missing or
 /// bad ground truth, a missing est.tum, or a bad run file; options.validate() first.
 VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir,
-                        const VioReportOptions& options = {});
+                        const VioReportOptions& options);
+/// The same with the default options (an overload rather than a default argument: GCC 12 at -O3
+/// warns about the temporary's vector member otherwise).
+VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir);
 
 /// Writes the report folder out_dir: report.json (toJson), index.html (the table and every picture),
 /// trajectory.png (top view + ATE over time, as `palsim eval --plot`), biases.png (estimated vs true,

@@ -510,7 +510,7 @@ TEST(VioReportOptionsTest, ValidateNamesTheField) {
   } catch (const EvalError& e) {
     EXPECT_EQ(std::string(e.what()).rfind("VioReportOptions.scale_window_s:", 0), 0u) << e.what();
   }
-  o = {};
+  o = VioReportOptions();
   o.trajectory.rpe_tolerance = 2;
   try {
     o.validate();
