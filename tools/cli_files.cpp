@@ -13,14 +13,12 @@ namespace {
 
 std::string writeTemporary(const std::string& path, const std::string& bytes) {
   const std::string tmp = path + ".tmp";
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  std::error_code ec;
-  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
   std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
   if (!out.is_open()) throw InputError(path + ": cannot create '" + tmp + "' (" + std::strerror(errno) + ")");
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   out.close();
   if (!out) {
+    std::error_code ec;
     std::filesystem::remove(tmp, ec);
     throw InputError(path + ": error while writing '" + tmp + "'");
   }

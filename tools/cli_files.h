@@ -8,7 +8,7 @@
 namespace palsim::cli {
 
 /// Every (path, bytes) is written to path + ".tmp" first; only when all were written are they
-/// renamed into place (missing parent folders are created). InputError naming the path otherwise,
+/// renamed into place (the folders must exist). InputError naming the path otherwise,
 /// with the temporaries removed.
 void writeFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files);
 

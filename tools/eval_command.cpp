@@ -21,6 +21,7 @@
 #include "eval/sequence_truth.h"
 #include "eval/trajectory_report.h"
 #include "tools/cli_common.h"
+#include "tools/cli_files.h"
 #include "trajectories/metrics.h"
 #include "trajectories/trajectory_io.h"
 
@@ -54,48 +55,6 @@ tj::EvalOptions evalOptions(const EvalCliOptions& o) {
     throw InputError(std::string("eval option ") + err.what());
   }
   return e;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Output files.
-
-/// Writes path + ".tmp"; rename with commitFile. InputError naming the path when that fails.
-std::string writeTemporary(const std::string& path, const std::string& bytes) {
-  const std::string tmp = path + ".tmp";
-  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-  if (!out.is_open()) throw InputError(path + ": cannot create '" + tmp + "' (" + std::strerror(errno) + ")");
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  if (!out) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw InputError(path + ": error while writing '" + tmp + "'");
-  }
-  return tmp;
-}
-
-/// All or nothing: every (path, bytes) is written to a temporary first; only when all of them
-/// were written are they renamed into place.
-void writeFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files) {
-  std::vector<std::string> tmps;
-  auto cleanup = [&] {
-    std::error_code ignored;
-    for (const std::string& t : tmps) std::filesystem::remove(t, ignored);
-  };
-  try {
-    for (const auto& [path, bytes] : files) tmps.push_back(writeTemporary(path, bytes));
-  } catch (...) {
-    cleanup();
-    throw;
-  }
-  for (std::size_t i = 0; i < files.size(); ++i) {
-    std::error_code ec;
-    std::filesystem::rename(tmps[i], files[i].first, ec);
-    if (ec) {
-      cleanup();
-      throw InputError(files[i].first + ": cannot rename '" + tmps[i] + "' over it (" + ec.message() + ")");
-    }
-  }
 }
 
 /// The clock shift of the estimate: 0 for --est-clock imu, td for camera (from --td or the sequence).

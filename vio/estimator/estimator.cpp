@@ -512,6 +512,29 @@ double Estimator::secondNewestParallaxDeg(int* common) const {
   return k > 0 ? sum / k / kDeg : 0.0;
 }
 
+void Estimator::blockLayout(std::map<const double*, const ceres::Manifold*>* manifold_of,
+                            std::map<const double*, int>* size_of) const {
+  for (const auto& f : window_) {
+    (*manifold_of)[f->pose] = pose_manifold_.get();
+    (*size_of)[f->pose] = 7;
+    (*size_of)[f->sb] = 9;
+  }
+  (*manifold_of)[ex_] = pose_manifold_.get();
+  (*size_of)[ex_] = 7;
+  (*size_of)[td_] = 1;
+}
+
+// The landmark's anchor (obs[0], in the camera T_wc_anchor) is about to go: its depth moves to the
+// next observation's camera, if the point is in front of it and not too near.
+void Estimator::reanchor(Landmark* lm, const Eigen::Isometry3d& T_wc_anchor) {
+  if (!lm->has_depth) return;
+  const Eigen::Vector3d X_w = T_wc_anchor * (lm->obs.front().f / lm->inv_depth);
+  const Frame* na = frameById(lm->obs[1].frame_id);
+  const Eigen::Vector3d X_c = T_world_cam(*na).inverse() * X_w;
+  lm->has_depth = X_c.dot(lm->obs[1].f) > 0 && X_c.norm() >= options_.min_depth_m;
+  if (lm->has_depth) lm->inv_depth = 1.0 / X_c.norm();
+}
+
 void Estimator::marginalizeOldest() {
   Frame& f0 = *window_[0];
   Frame& f1 = *window_[1];
@@ -521,14 +544,7 @@ void Estimator::marginalizeOldest() {
     std::vector<MarginalFactor> factors;
     std::map<const double*, const ceres::Manifold*> manifold_of;
     std::map<const double*, int> size_of;
-    for (auto& f : window_) {
-      manifold_of[f->pose] = pose_manifold_.get();
-      size_of[f->pose] = 7;
-      size_of[f->sb] = 9;
-    }
-    manifold_of[ex_] = pose_manifold_.get();
-    size_of[ex_] = 7;
-    size_of[td_] = 1;
+    blockLayout(&manifold_of, &size_of);
     if (!prior_->prior.empty()) {
       costs.push_back(std::make_unique<PriorFactor>(prior_->prior));
       MarginalFactor mf{costs.back().get(), nullptr, prior_->prior.blocks, {}};
@@ -567,13 +583,7 @@ void Estimator::marginalizeOldest() {
       it = landmarks_.erase(it);
       continue;
     }
-    if (lm.has_depth) {
-      const Eigen::Vector3d X_w = T_wc0 * (lm.obs.front().f / lm.inv_depth);
-      const Frame* na = frameById(lm.obs[1].frame_id);
-      const Eigen::Vector3d X_c = T_world_cam(*na).inverse() * X_w;
-      lm.has_depth = X_c.dot(lm.obs[1].f) > 0 && X_c.norm() >= options_.min_depth_m;
-      if (lm.has_depth) lm.inv_depth = 1.0 / X_c.norm();
-    }
+    reanchor(&lm, T_wc0);
     lm.obs.erase(lm.obs.begin());
     ++it;
   }
@@ -589,14 +599,7 @@ void Estimator::dropSecondNewest() {
   if (initialized_ && (prior_->prior.involves(s.pose) || prior_->prior.involves(s.sb))) {
     std::map<const double*, const ceres::Manifold*> manifold_of;
     std::map<const double*, int> size_of;
-    for (auto& f : window_) {
-      manifold_of[f->pose] = pose_manifold_.get();
-      size_of[f->pose] = 7;
-      size_of[f->sb] = 9;
-    }
-    manifold_of[ex_] = pose_manifold_.get();
-    size_of[ex_] = 7;
-    size_of[td_] = 1;
+    blockLayout(&manifold_of, &size_of);
     PriorFactor pf(prior_->prior);
     MarginalFactor mf{&pf, nullptr, prior_->prior.blocks, {}};
     for (std::size_t k = 0; k < mf.blocks.size(); ++k)
@@ -621,13 +624,7 @@ void Estimator::dropSecondNewest() {
         it = landmarks_.erase(it);
         continue;
       }
-      if (lm.has_depth) {
-        const Eigen::Vector3d X_w = T_wcs * (o->f / lm.inv_depth);
-        const Frame* na = frameById(lm.obs[1].frame_id);
-        const Eigen::Vector3d X_c = T_world_cam(*na).inverse() * X_w;
-        lm.has_depth = X_c.dot(lm.obs[1].f) > 0 && X_c.norm() >= options_.min_depth_m;
-        if (lm.has_depth) lm.inv_depth = 1.0 / X_c.norm();
-      }
+      reanchor(&lm, T_wcs);
     }
     lm.obs.erase(o);
     ++it;

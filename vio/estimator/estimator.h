@@ -182,6 +182,9 @@ class Estimator {
   void marginalizeOldest();
   void dropSecondNewest();
   void reset();
+  void blockLayout(std::map<const double*, const ceres::Manifold*>* manifold_of,
+                   std::map<const double*, int>* size_of) const;
+  void reanchor(Landmark* lm, const Eigen::Isometry3d& T_wc_anchor);
   void fillState(FrameResult* out) const;
   double secondNewestParallaxDeg(int* common) const;
 
