@@ -18,6 +18,7 @@
 #include "trajectories/metrics.h"
 #include "trajectories/trajectory_io.h"
 #include "vio/estimator/sequence_vio.h"
+#include "vio/frontend/sequence_frontend.h"
 
 namespace fs = std::filesystem;
 using namespace palsim;
@@ -163,6 +164,57 @@ TEST_F(EstimatorOnSequence, BrokenConventionsBreakTheBounds) {
     for (io::ImuSample& x : s.imu) x.accel_mps2 = -x.accel_mps2;
     EXPECT_FALSE(withinBounds(run(s)));
   }
+}
+
+}  // namespace
+
+namespace {
+
+// Half a second of black images in the middle (a camera dropout): the landmarks run out, the
+// failure is detected and reported, the estimator re-initializes when the images come back, and the
+// trajectory carries on from the last good pose (dead-reckoned through the IMU): no NaN, and the
+// whole trajectory, one alignment for all of it, still within a few centimetres.
+TEST_F(EstimatorOnSequence, RecoversFromACameraDropout) {
+  std::vector<cv::Mat> images;
+  const auto& cam = seq_.calibration->camera;
+  for (std::size_t k = 0; k < seq_.images.size(); ++k) {
+    cv::Mat img = vio::readFrontendImage(seq_.images[k].path, cam.width(), cam.height());
+    if (k >= 150 && k < 165) img.setTo(0);
+    images.push_back(img);
+  }
+  vio::SequenceVioOptions o;
+  o.images = &images;
+  const vio::SequenceVioResult r = vio::runVio(seq_, o);
+  int failed_at = -1, reinit_at = -1;
+  trajectories::PoseList est, after;
+  for (std::size_t k = 0; k < r.frames.size(); ++k) {
+    const vio::FrameResult& f = r.frames[k];
+    if (f.status == vio::FrameStatus::kFailed && failed_at < 0) {
+      failed_at = int(k);
+      EXPECT_FALSE(f.message.empty());
+      std::printf("  failure at frame %zu: %s\n", k, f.message.c_str());
+    }
+    if (f.status == vio::FrameStatus::kInitialized && failed_at >= 0 && reinit_at < 0) reinit_at = int(k);
+    if (!f.has_state) continue;
+    ASSERT_TRUE(f.p_world_body.allFinite() && f.q_world_body.coeffs().allFinite() && f.v_world.allFinite());
+    est.push_back({f.t_imu_ns, f.q_world_body.normalized(), f.p_world_body});
+    if (reinit_at >= 0) after.push_back(est.back());
+  }
+  ASSERT_GE(failed_at, 150);
+  ASSERT_LT(failed_at, 170);
+  ASSERT_GT(reinit_at, 165);
+  EXPECT_EQ(r.inits.size(), 2u);
+  // The window restarts with the first image after the dropout (frame 165) and needs a 1 s span of
+  // keyframes (30 frames) before the first attempt: back within 2.5 s (measured: 1.9 s).
+  EXPECT_GE(reinit_at, 165 + 30);
+  EXPECT_LT(reinit_at, 165 + 75);
+  const trajectories::EvalResult e_after = trajectories::evaluate(gt_, after);
+  const trajectories::EvalResult e_all = trajectories::evaluate(gt_, est);
+  std::printf("  re-initialized at frame %d; ATE after it %.4f m, whole trajectory %.4f m\n", reinit_at,
+              e_after.ate_m.rmse, e_all.ate_m.rmse);
+  EXPECT_LE(e_after.ate_m.rmse, kMaxAteM);
+  // The dead-reckoned gap (about 1.5 s of IMU only) costs centimetres, not metres.
+  EXPECT_LE(e_all.ate_m.rmse, 0.1);
 }
 
 }  // namespace
