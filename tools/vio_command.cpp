@@ -2,8 +2,6 @@
 // ground truth and the scores are eval/; this file parses options, prints and writes files.
 #include "tools/vio_command.h"
 
-#include "tools/vio_run.h"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,7 +20,9 @@
 #include "sim/sequence/config.h"
 #include "sim/sequence/generator.h"
 #include "tools/cli_common.h"
+#include "tools/cli_parse.h"
 #include "tools/progress.h"
+#include "tools/vio_run.h"
 #include "vio/frontend/sequence_frontend.h"
 
 namespace palsim::cli {
@@ -57,20 +57,6 @@ struct BenchCliOptions {
   int frames = 300;
   FrontendCliOptions fe;
 };
-
-std::pair<double, double> parseRange(const std::string& text, const std::string& option) {
-  const auto colon = text.find(':');
-  try {
-    if (colon == std::string::npos) throw std::invalid_argument("no colon");
-    std::size_t n1 = 0, n2 = 0;
-    const std::string a = text.substr(0, colon), b = text.substr(colon + 1);
-    const double lo = std::stod(a, &n1), hi = std::stod(b, &n2);
-    if (n1 != a.size() || n2 != b.size()) throw std::invalid_argument("trailing characters");
-    return {lo, hi};
-  } catch (const std::exception&) {
-    throw InputError(option + " '" + text + "': expected MIN:MAX (two numbers separated by a colon)");
-  }
-}
 
 vio::TrackerOptions trackerOptions(const FrontendCliOptions& o) {
   vio::TrackerOptions t = o.tracker;

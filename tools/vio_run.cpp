@@ -20,6 +20,7 @@
 #include "sim/sequence/config.h"
 #include "tools/cli_common.h"
 #include "tools/cli_files.h"
+#include "tools/cli_parse.h"
 #include "tools/progress.h"
 #include "tools/vio_config.h"
 #include "trajectories/metrics.h"
@@ -52,20 +53,6 @@ struct BenchVioOptions {
   int frames = -1;
   int threads = -1;
 };
-
-std::pair<double, double> parseColonPair(const std::string& text, const std::string& option) {
-  const auto colon = text.find(':');
-  try {
-    if (colon == std::string::npos) throw std::invalid_argument("no colon");
-    std::size_t n1 = 0, n2 = 0;
-    const std::string a = text.substr(0, colon), b = text.substr(colon + 1);
-    const double lo = a.empty() ? NAN : std::stod(a, &n1), hi = b.empty() ? NAN : std::stod(b, &n2);
-    if (n1 != a.size() || n2 != b.size()) throw std::invalid_argument("trailing characters");
-    return {lo, hi};
-  } catch (const std::exception&) {
-    throw InputError(option + " '" + text + "': expected MIN:MAX (two numbers separated by a colon)");
-  }
-}
 
 // The IMU noise of a EuRoC sensor.yaml (Kalibr units), when SEQ has one with all four keys.
 bool readSensorNoise(const std::string& path, vio::ImuNoise* noise, std::string* source) {
@@ -200,7 +187,7 @@ void runVioCommand(const VioCliOptions& o) {
   if (o.threads > 0) cv::setNumThreads(o.threads);
   VioConfig cfg;
   if (!o.config.empty()) loadVioConfig(o.config, &cfg);
-  if (!o.band.empty()) cfg.estimator.tracker.band_deg = parseColonPair(o.band, "--band");
+  if (!o.band.empty()) cfg.estimator.tracker.band_deg = parseRange(o.band, "--band");
   if (o.print_config) {
     std::fputs(writeVioConfig(cfg).c_str(), stdout);
     return;
@@ -220,7 +207,7 @@ void runVioCommand(const VioCliOptions& o) {
   vio::SequenceVioOptions so;
   so.estimator = cfg.estimator;
   if (!o.frames.empty()) {
-    const auto [a, b] = parseColonPair(o.frames, "--frames");
+    const auto [a, b] = parseRange(o.frames, "--frames", /*open_ends=*/true);
     so.first_frame = std::isfinite(a) ? std::int64_t(a) : 0;
     so.end_frame = std::isfinite(b) ? std::int64_t(b) : -1;
   }
@@ -247,18 +234,7 @@ void runVioCommand(const VioCliOptions& o) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
-  const std::string tmp_tum = o.out + ".partial";
-  trajectories::writeTum(tmp_tum, est);
-  std::string tum_bytes;
-  {
-    std::FILE* f = std::fopen(tmp_tum.c_str(), "rb");
-    char buf[65536];
-    std::size_t n;
-    while (f && (n = std::fread(buf, 1, sizeof buf, f)) > 0) tum_bytes.append(buf, n);
-    if (f) std::fclose(f);
-    fs::remove(tmp_tum);
-  }
-  writeFilesAtomically({{o.out, tum_bytes},
+  writeFilesAtomically({{o.out, trajectories::formatTum(est, o.out)},
                         {(dir / "frames.csv").string(), framesCsv(r.frames)},
                         {(dir / "init.csv").string(), initCsv(r.inits)},
                         {(dir / "vio.yaml").string(), writeVioConfig(cfg)}});

@@ -361,7 +361,7 @@ PoseList readTrajectoryFile(const std::string& path) {
   return parseTumText(path, text, 9);
 }
 
-void writeTum(const std::string& path, const PoseList& poses) {
+std::string formatTum(const PoseList& poses, const std::string& path) {
   std::string out = "# t[s] tx ty tz qx qy qz qw\n";
   out.reserve(out.size() + poses.size() * 160);
   for (std::size_t i = 0; i < poses.size(); ++i) {
@@ -382,6 +382,11 @@ void writeTum(const std::string& path, const PoseList& poses) {
     }
     out += '\n';
   }
+  return out;
+}
+
+void writeTum(const std::string& path, const PoseList& poses) {
+  const std::string out = formatTum(poses, path);
   const std::string tmp_path = path + ".tmp";
   {
     std::ofstream file(tmp_path, std::ios::binary | std::ios::trunc);

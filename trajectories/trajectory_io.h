@@ -49,6 +49,9 @@ PoseList readTrajectoryFile(const std::string& path);
 /// Written to `path + ".tmp"` and renamed over `path`, so an interrupted write never leaves a file
 /// that looks complete. Throws TrajectoryError when the file cannot be written.
 void writeTum(const std::string& path, const PoseList& poses);
+/// The text writeTum writes, for callers that write it themselves (several files all or nothing);
+/// `path` only names the file in the TrajectoryError for a non-finite or out-of-order pose.
+std::string formatTum(const PoseList& poses, const std::string& path);
 
 /// Formats t_ns as seconds with exactly 9 decimals ("-0.000000001", "1403636579.763555527").
 std::string formatSeconds(std::int64_t t_ns);
