@@ -231,7 +231,6 @@ void loadVioConfig(const std::string& path, VioConfig* config) {
   }
   Reader r(root, path);
   visit(*config, r);
-  config->estimator.init.g_norm = config->estimator.g_norm;
   try {
     config->estimator.validate();
   } catch (const std::invalid_argument& e) {

@@ -256,7 +256,9 @@ bool Estimator::tryInitialize(FrameResult* out) {
       for (std::size_t k = 0; k < window_.size(); ++k)
         if (window_[k]->id == o.frame_id) frames[k].features.emplace_back(id, o.f);
   const Eigen::Matrix3d R_bc = rotOf(ex_).toRotationMatrix();
-  const InitResult r = initialize(frames, R_bc, posOf(ex_), options_.init);
+  InitOptions init = options_.init;
+  init.g_norm = options_.g_norm;  // one |g| for the whole estimator
+  const InitResult r = initialize(frames, R_bc, posOf(ex_), init);
   if (!r.ok) {
     out->message = "initialization: " + r.reason;
     return false;

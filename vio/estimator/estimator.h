@@ -35,10 +35,6 @@
 #include <string>
 #include <vector>
 
-namespace ceres {
-class Manifold;
-}
-
 #include <opencv2/core.hpp>
 
 #include "sim/camera/camera.h"
@@ -47,11 +43,15 @@ class Manifold;
 #include "vio/imu/preintegration.h"
 #include "vio/init/initializer.h"
 
+namespace ceres {
+class Manifold;
+}
+
 namespace palsim::vio {
 
 struct EstimatorOptions {
   TrackerOptions tracker;
-  InitOptions init;
+  InitOptions init;              ///< its g_norm is ignored: g_norm below serves the whole estimator
   ImuNoise imu_noise;            ///< continuous-time densities (Kalibr units)
   double g_norm = 9.81;          ///< |g| [m/s²]
   int window_size = 10;          ///< keyframes in the window (plus the newest frame)
