@@ -7,14 +7,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <opencv2/core/utility.hpp>
 #include <string>
 
 #include "sim/io/euroc.h"
-#include "sim/sequence/config.h"
-#include "sim/sequence/generator.h"
-#include "tests/test_files.h"
+#include "tests/sequence_fixture.h"
 #include "trajectories/metrics.h"
 #include "trajectories/trajectory_io.h"
 #include "vio/estimator/sequence_vio.h"
@@ -45,22 +42,10 @@ struct VioRun {
 class EstimatorOnSequence : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    root_ = palsim::testing::freshTempDir("palsim_estimator", "suite");
-    std::string text = kConfig;
-    text.replace(text.find("PALSIM_SOURCE"), 13, PALSIM_SOURCE_DIR);
-    std::ofstream(root_ / "seq.yaml") << text;
-    const fs::path seq = palsim::testing::cachedSequence("estimator_test_v1", [&](const fs::path& out) {
-      const sequence::SequenceConfig config =
-          sequence::loadSequenceConfig((root_ / "seq.yaml").string(), PALSIM_SOURCE_DIR, {});
-      sequence::GenerateOptions g;
-      g.out_dir = out.string();
-      g.data_dir = PALSIM_SOURCE_DIR;
-      sequence::generateSequence(config, g);
-    });
+    const fs::path seq = palsim::testing::cachedGeneratedSequence("estimator_test_v1", kConfig);
     seq_ = io::readEurocSequence(seq.string());
     gt_ = trajectories::readTumFile((seq / "groundtruth.tum").string());
   }
-  static void TearDownTestSuite() { fs::remove_all(root_); }
 
   static VioRun run(const io::EurocSequence& seq) {
     VioRun r;
@@ -92,11 +77,9 @@ class EstimatorOnSequence : public ::testing::Test {
   }
   static constexpr double kMaxInitS = 2.0, kMaxAteM = 0.01, kMaxRpeTPct = 0.5, kMaxRpeRDegPerM = 0.15;
 
-  static fs::path root_;
   static io::EurocSequence seq_;
   static trajectories::PoseList gt_;
 };
-fs::path EstimatorOnSequence::root_;
 io::EurocSequence EstimatorOnSequence::seq_;
 trajectories::PoseList EstimatorOnSequence::gt_;
 

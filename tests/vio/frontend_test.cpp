@@ -14,8 +14,7 @@
 #include <string>
 
 #include "sim/io/euroc.h"
-#include "sim/sequence/config.h"
-#include "sim/sequence/generator.h"
+#include "tests/sequence_fixture.h"
 #include "tests/test_files.h"
 #include "vio/frontend/sequence_frontend.h"
 
@@ -39,17 +38,7 @@ class FrontendOnSequence : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     root_ = palsim::testing::freshTempDir("palsim_frontend", "suite");
-    std::string text = kConfig;
-    text.replace(text.find("PALSIM_SOURCE"), 13, PALSIM_SOURCE_DIR);
-    std::ofstream(root_ / "seq.yaml") << text;
-    const fs::path seq = palsim::testing::cachedSequence("frontend_test_v1", [&](const fs::path& out) {
-      const sequence::SequenceConfig config =
-          sequence::loadSequenceConfig((root_ / "seq.yaml").string(), PALSIM_SOURCE_DIR, {});
-      sequence::GenerateOptions g;
-      g.out_dir = out.string();
-      g.data_dir = PALSIM_SOURCE_DIR;
-      sequence::generateSequence(config, g);
-    });
+    const fs::path seq = palsim::testing::cachedGeneratedSequence("frontend_test_v1", kConfig);
     seq_ = io::readEurocSequence(seq.string());
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
