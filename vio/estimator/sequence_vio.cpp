@@ -33,15 +33,7 @@ ImuSample toVio(const io::ImuSample& s) {
 SequenceVioResult runVio(const io::EurocSequence& seq, const SequenceVioOptions& options) {
   if (!seq.calibration) throw FrontendError(seq.root + ": no calibration (calib/ or --calib)");
   if (seq.imu.empty()) throw std::runtime_error(seq.root + ": no IMU samples (mav0/imu0/data.csv)");
-  const std::int64_t n_images = std::int64_t(seq.images.size());
-  const std::int64_t first = options.first_frame;
-  const std::int64_t end = options.end_frame < 0 ? n_images : std::min(options.end_frame, n_images);
-  if (first < 0 || first >= end)
-    throw FrontendError(seq.root + ": frame range " + std::to_string(first) + ":" + std::to_string(end) +
-                        " is empty (the sequence has " + std::to_string(n_images) + " images)");
-  if (options.images && std::int64_t(options.images->size()) != end - first)
-    throw std::invalid_argument("runVio: " + std::to_string(options.images->size()) + " images given for " +
-                                std::to_string(end - first) + " frames");
+  const auto [first, end] = frameRange(seq, options.first_frame, options.end_frame, options.images, "runVio");
   const auto& cam = seq.calibration->camera;
   Eigen::Isometry3d T_body_cam = Eigen::Isometry3d::Identity();
   T_body_cam.linear() = seq.T_body_cam.topLeftCorner<3, 3>();

@@ -21,21 +21,27 @@ cv::Mat readFrontendImage(const std::string& path, int width, int height) {
   return img;
 }
 
+std::pair<std::int64_t, std::int64_t> frameRange(const io::EurocSequence& seq, std::int64_t first_frame,
+                                                 std::int64_t end_frame, const std::vector<cv::Mat>* images,
+                                                 const char* caller) {
+  const std::int64_t n_images = std::int64_t(seq.images.size());
+  const std::int64_t end = end_frame < 0 ? n_images : std::min(end_frame, n_images);
+  if (first_frame < 0 || first_frame >= end)
+    throw FrontendError(seq.root + ": frame range " + std::to_string(first_frame) + ":" + std::to_string(end) +
+                        " is empty (the sequence has " + std::to_string(n_images) + " images)");
+  if (images && std::int64_t(images->size()) != end - first_frame) {
+    // A caller's bug, not bad input.
+    std::fprintf(stderr, "%s:%d: %s: %zu images given for %lld frames\n", __FILE__, __LINE__, caller, images->size(),
+                 (long long)(end - first_frame));
+    std::abort();
+  }
+  return {first_frame, end};
+}
+
 SequenceFrontendResult runFrontend(const io::EurocSequence& seq, const SequenceFrontendOptions& options) {
   if (!seq.calibration) throw FrontendError(seq.root + ": no calibration found (calib/) and none given");
   const camera::Camera& cam = seq.calibration->camera;
-  const std::int64_t n_images = std::int64_t(seq.images.size());
-  const std::int64_t first = options.first_frame;
-  const std::int64_t end = options.end_frame < 0 ? n_images : std::min(options.end_frame, n_images);
-  if (first < 0 || first >= end)
-    throw FrontendError(seq.root + ": frame range " + std::to_string(first) + ":" + std::to_string(end) +
-                        " is empty (the sequence has " + std::to_string(n_images) + " images)");
-  if (options.images && std::int64_t(options.images->size()) != end - first) {
-    // A caller's bug, not bad input.
-    std::fprintf(stderr, "%s:%d: runFrontend: %zu images given for %lld frames\n", __FILE__, __LINE__,
-                 options.images->size(), (long long)(end - first));
-    std::abort();
-  }
+  const auto [first, end] = frameRange(seq, options.first_frame, options.end_frame, options.images, "runFrontend");
 
   std::optional<CameraImuLink> link;
   if (options.tracker.predict_with_gyro && !seq.imu.empty()) {

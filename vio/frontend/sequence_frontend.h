@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -33,6 +34,13 @@ struct SequenceFrontendResult {
 /// Reads one image for the front end: 8-bit gray, the calibration's size; FrontendError naming
 /// the file and what was expected otherwise (unreadable, colour, 16-bit, another size).
 cv::Mat readFrontendImage(const std::string& path, int width, int height);
+
+/// The frames [first, end) a runner processes: end_frame < 0 means to the end, a range past it is
+/// cut; FrontendError naming seq when the range is empty. `images`, when given, must hold one
+/// decoded image per frame of the range (else a bug: abort naming `caller`).
+std::pair<std::int64_t, std::int64_t> frameRange(const io::EurocSequence& seq, std::int64_t first_frame,
+                                                 std::int64_t end_frame, const std::vector<cv::Mat>* images,
+                                                 const char* caller);
 
 /// Runs the tracker over seq's images [first_frame, end_frame). The calibration is seq's
 /// (FrontendError if it has none); T_body_cam and td of seq link the IMU to the camera, whose
