@@ -198,6 +198,7 @@ void visit(VioConfig& c, V& v) {
   v("bearing_sigma_deg", e.bearing_sigma_deg, "bearing noise that whitens the visual factor [deg]");
   v("loss_scale_sigma", e.loss_scale_sigma, "Cauchy loss scale [sigmas]");
   v("max_iterations", e.max_iterations, "solver iterations per frame (a count, never a time)");
+  v("init_max_iterations", e.init_max_iterations, "solver iterations of the first solve after an initialization");
   v("repropagate_threshold_rad", e.repropagate_threshold_rad, "re-integrate an IMU interval when the gyro bias moved it this far [rad]");
   v("triangulation_min_parallax_deg", e.triangulation_min_parallax_deg, "new landmarks need this ray angle [deg]");
   v("outlier_threshold_deg", e.outlier_threshold_deg, "observations off by more after a solve remove their landmark [deg]");

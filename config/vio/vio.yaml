@@ -121,7 +121,9 @@ window:
   # Cauchy loss scale [sigmas]
   loss_scale_sigma: 2.0
   # solver iterations per frame (a count, never a time)
-  max_iterations: 4
+  max_iterations: 2
+  # solver iterations of the first solve after an initialization
+  init_max_iterations: 8
   # re-integrate an IMU interval when the gyro bias moved it this far [rad]
   repropagate_threshold_rad: 0.001
   # new landmarks need this ray angle [deg]

@@ -6,7 +6,9 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Dense>
+#include <array>
 #include <cmath>
+#include <memory>
 #include <random>
 
 #include "vio/backend/marginalization.h"
@@ -85,6 +87,99 @@ TEST(Marginalization, ExactOnLinearProblems) {
     EXPECT_NEAR(x2[k], y2[k], 1e-9);
     EXPECT_NEAR(x3[k], y3[k], 1e-9);
   }
+}
+
+// r = A (x_a - x_b) + a * l - c: two 3-blocks seen through their difference only, and a scalar.
+class DiffCost : public ceres::SizedCostFunction<2, 3, 3, 1> {
+ public:
+  DiffCost(Eigen::Matrix<double, 2, 3> A, Eigen::Vector2d a, Eigen::Vector2d c) : A_(A), a_(a), c_(c) {}
+  bool Evaluate(double const* const* x, double* r, double** J) const override {
+    const Eigen::Map<const Eigen::Vector3d> xa(x[0]), xb(x[1]);
+    Eigen::Map<Eigen::Vector2d>{r} = A_ * (xa - xb) + a_ * x[2][0] - c_;
+    if (J) {
+      if (J[0]) Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>>{J[0]} = A_;
+      if (J[1]) Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>>{J[1]} = -A_;
+      if (J[2]) Eigen::Map<Eigen::Vector2d>{J[2]} = a_;
+    }
+    return true;
+  }
+
+ private:
+  Eigen::Matrix<double, 2, 3> A_;
+  Eigen::Vector2d a_, c_;
+};
+
+// The window's structure: a removed 3-block (the frame) and 30 removed scalars (the inverse depths
+// it anchors), each scalar in factors with the frame and one kept block, and the kept blocks tied
+// among themselves. Everything sees positions through differences, so a common translation is
+// unobservable (a 3-dimensional gauge), and one kept scalar has no information at all. The prior equals the Schur complement computed in one step
+// with a pseudo-inverse of the whole removed block - H* = J0^T J0, g* = J0^T r0, to round-off - and
+// has rank n - 4.
+TEST(Marginalization, StagedSchurEqualsTheOneStepPseudoInverse) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  constexpr int kKept = 6, kScalars = 30;
+  std::vector<std::array<double, 3>> kept(kKept);
+  for (auto& k : kept) k = {u(rng), u(rng), u(rng)};
+  double frame[3] = {u(rng), u(rng), u(rng)};
+  std::vector<double> lambda(kScalars);
+  for (double& l : lambda) l = u(rng);
+  double unused = 0;  // the scalar slot of the kept-kept factors, held in no factor as removed
+  std::vector<std::unique_ptr<DiffCost>> costs;
+  std::vector<MarginalFactor> factors;
+  std::map<const double*, int> size{{frame, 3}, {&unused, 1}};
+  for (auto& k : kept) size[k.data()] = 3;
+  auto rndA = [&] {
+    Eigen::Matrix<double, 2, 3> A;
+    for (int i = 0; i < 6; ++i) A.data()[i] = u(rng);
+    return A;
+  };
+  for (int l = 0; l < kScalars; ++l) {
+    size[&lambda[std::size_t(l)]] = 1;
+    for (int rep = 0; rep < 2; ++rep) {
+      double* kb = kept[std::size_t((l + 3 * rep) % kKept)].data();
+      costs.push_back(std::make_unique<DiffCost>(rndA(), Eigen::Vector2d(u(rng), u(rng)), Eigen::Vector2d(u(rng), u(rng))));
+      factors.push_back({costs.back().get(), nullptr, {frame, kb, &lambda[std::size_t(l)]}, {0, 2}});
+    }
+  }
+  for (int k = 0; k + 1 < kKept; ++k) {
+    costs.push_back(std::make_unique<DiffCost>(rndA(), Eigen::Vector2d::Zero(), Eigen::Vector2d(u(rng), u(rng))));
+    factors.push_back({costs.back().get(), nullptr, {kept[std::size_t(k)].data(), kept[std::size_t(k + 1)].data(), &unused}, {}});
+  }
+  std::map<const double*, const ceres::Manifold*> man;
+  const MarginalPrior prior = marginalize(factors, man, size);
+
+  // One step: assemble H and g over [frame | scalars | kept ... | unused], pseudo-invert H_mm.
+  std::map<const double*, int> col;
+  int c = 0;
+  col[frame] = c, c += 3;
+  for (double& l : lambda) col[&l] = c++;
+  const int m = c;
+  for (const double* b : prior.blocks) col[b] = c, c += size.at(b);
+  const int n = c - m;
+  ASSERT_EQ(n, int(prior.J0.cols()));
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(c, c);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(c);
+  for (const MarginalFactor& f : factors) {
+    double r[2], J0[6], J1[6], J2[2];
+    double* jac[3] = {J0, J1, J2};
+    const double* params[3] = {f.blocks[0], f.blocks[1], f.blocks[2]};
+    ASSERT_TRUE(f.cost->Evaluate(params, r, jac));
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(2, c);
+    J.middleCols(col.at(f.blocks[0]), 3) += Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>>(J0);
+    J.middleCols(col.at(f.blocks[1]), 3) += Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>>(J1);
+    J.middleCols(col.at(f.blocks[2]), 1) += Eigen::Map<Eigen::Vector2d>(J2);
+    H += J.transpose() * J;
+    g += J.transpose() * Eigen::Map<Eigen::Vector2d>(r);
+  }
+  const Eigen::MatrixXd Hmm_inv = H.topLeftCorner(m, m).completeOrthogonalDecomposition().pseudoInverse();
+  const Eigen::MatrixXd Hs = H.bottomRightCorner(n, n) - H.block(m, 0, n, m) * Hmm_inv * H.block(0, m, m, n);
+  const Eigen::VectorXd gs = g.tail(n) - H.block(m, 0, n, m) * Hmm_inv * g.head(m);
+  // Round-off: a few hundred operations on entries of order 1-10, relative 1e-15 each.
+  const double scale = Hs.norm();
+  EXPECT_LT((prior.J0.transpose() * prior.J0 - Hs).norm(), 1e-10 * scale);
+  EXPECT_LT((prior.J0.transpose() * prior.r0 - gs).norm(), 1e-10 * std::max(1.0, gs.norm()));
+  EXPECT_EQ(prior.J0.rows(), n - 4);  // the common translation and the unused scalar dropped, nothing else
 }
 
 // The prior over a pose block (ProductManifold of R³ and the quaternion): its ambient Jacobian,

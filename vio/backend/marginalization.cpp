@@ -1,6 +1,7 @@
 // Marginalization into a Schur-complement prior (derivation in marginalization.h).
 #include "vio/backend/marginalization.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -51,10 +52,39 @@ MarginalPrior marginalize(const std::vector<MarginalFactor>& factors,
     if (it == ambient_size_of.end()) throw std::invalid_argument("marginalize: a block without a size");
     return it->second;
   };
+  auto sizeOf = [&](const double* b) { return tangentSize(manifoldOf(b), ambientOf(b)); };
+  // The blocks each removed block shares a factor with.
+  std::map<const double*, std::vector<const double*>> mates;
+  for (const MarginalFactor& f : factors)
+    for (const double* b : f.blocks) {
+      if (!removed.count(b)) continue;
+      std::vector<const double*>& mb = mates[b];
+      for (const double* o : f.blocks)
+        if (o != b && std::find(mb.begin(), mb.end(), o) == mb.end()) mb.push_back(o);
+    }
+  // Stage B: removed blocks of at most kMaxStageB tangent dimensions, smallest first, each taken
+  // when it shares no factor with one taken before; the other removed blocks are stage A.
+  constexpr int kMaxStageB = 3;
+  std::vector<double*> candidates;
+  for (double* b : order_removed)
+    if (sizeOf(b) <= kMaxStageB) candidates.push_back(b);
+  std::stable_sort(candidates.begin(), candidates.end(), [&](const double* x, const double* y) { return sizeOf(x) < sizeOf(y); });
+  std::set<const double*> in_b;
+  for (double* b : candidates) {
+    const std::vector<const double*>& mb = mates[b];
+    if (std::none_of(mb.begin(), mb.end(), [&](const double* o) { return in_b.count(o) > 0; })) in_b.insert(b);
+  }
+  std::vector<double*> order_a, order_b;
+  for (double* b : order_removed) (in_b.count(b) ? order_b : order_a).push_back(b);
   std::map<const double*, int> column;
-  int m = 0, n = 0;
-  for (double* b : order_removed) column[b] = m, m += tangentSize(manifoldOf(b), ambientOf(b));
-  for (double* b : order_kept) column[b] = m + n, n += tangentSize(manifoldOf(b), ambientOf(b));
+  int m_a = 0, m = 0, n = 0;
+  for (double* b : order_a) column[b] = m, m += sizeOf(b);
+  m_a = m;
+  for (double* b : order_b) column[b] = m, m += sizeOf(b);
+  for (double* b : order_kept) column[b] = m + n, n += sizeOf(b);
+  std::vector<std::vector<const double*>> neighbours;
+  for (const double* b : order_b) neighbours.push_back(mates[b]);
+  for (auto& nb : neighbours) std::sort(nb.begin(), nb.end(), [&](const double* x, const double* y) { return column.at(x) < column.at(y); });
 
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(m + n, m + n);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(m + n);
@@ -92,48 +122,108 @@ MarginalPrior marginalize(const std::vector<MarginalFactor>& factors,
       }
       r *= r_scale;
     }
+    // The upper triangle of H only (mirrored below once all factors are in).
+    std::vector<int> col(f.blocks.size());
+    for (std::size_t a = 0; a < f.blocks.size(); ++a) col[a] = column.at(f.blocks[a]);
     for (std::size_t a = 0; a < f.blocks.size(); ++a) {
-      const int ca = column[f.blocks[a]], na = int(Jt[a].cols());
-      g.segment(ca, na) += Jt[a].transpose() * r;
+      const int ca = col[a], na = int(Jt[a].cols());
+      g.segment(ca, na).noalias() += Jt[a].transpose() * r;
       for (std::size_t b = 0; b < f.blocks.size(); ++b) {
-        const int cb = column[f.blocks[b]], nb = int(Jt[b].cols());
-        H.block(ca, cb, na, nb) += Jt[a].transpose() * Jt[b];
+        const int cb = col[b], nb = int(Jt[b].cols());
+        if (cb < ca) continue;
+        if (cb == ca) {
+          H.block(ca, ca, na, na).selfadjointView<Eigen::Upper>().rankUpdate(Jt[a].transpose());
+        } else {
+          H.block(ca, cb, na, nb).noalias() += Jt[a].transpose() * Jt[b];
+        }
       }
     }
   }
 
-  // Schur complement with a pseudo-inverse of the removed block.
+  H.triangularView<Eigen::StrictlyLower>() = H.transpose().eval();
+
+  // Schur complement with a pseudo-inverse of the removed block, in two stages. The removed blocks
+  // of stage B (small blocks no two of which share a factor: the inverse depths of the landmarks
+  // the removed frame anchors) make a block-diagonal H_BB, eliminated block by block where their
+  // factors reach; the rest (stage A: the removed frame's pose and speed-bias) through a dense
+  // eigen-decomposition. For an invertible H_mm this equals the one-step Schur complement exactly
+  // (the Schur complement of a Schur complement); a B block whose information lies below the
+  // threshold adds nothing, as in the one-step pseudo-inverse.
+  double hmax = 0;
+  for (int i = 0; i < m; ++i) hmax = std::max(hmax, H(i, i));
+  const double thr_abs = eigen_threshold * std::max(hmax, 1e-300);
+  std::vector<Eigen::Index> keep_cols;  // R = A ∪ kept, in column order
+  for (int i = 0; i < m_a; ++i) keep_cols.push_back(i);
+  for (int i = 0; i < n; ++i) keep_cols.push_back(m + i);
+  for (std::size_t bi = 0; bi < order_b.size(); ++bi) {
+    const double* b = order_b[bi];
+    const int cb = column.at(b), sb = sizeOf(b);
+    std::vector<Eigen::Index> idx;
+    for (const double* nb : neighbours[bi]) {
+      const int c = column.at(nb);
+      for (int i = 0; i < sizeOf(nb); ++i) idx.push_back(c + i);
+    }
+    const Eigen::MatrixXd Hbb = 0.5 * (H.block(cb, cb, sb, sb) + H.block(cb, cb, sb, sb).transpose());
+    Eigen::MatrixXd Hbb_inv;
+    if (sb == 1) {
+      Hbb_inv = Eigen::MatrixXd::Constant(1, 1, Hbb(0, 0) > thr_abs ? 1.0 / Hbb(0, 0) : 0.0);
+    } else {
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hbb);
+      const Eigen::VectorXd inv = (es.eigenvalues().array() > thr_abs).select(es.eigenvalues().array().inverse(), 0);
+      Hbb_inv = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+    }
+    const Eigen::MatrixXd Hrb = H(idx, Eigen::seqN(cb, sb));
+    const Eigen::MatrixXd K = Hrb * Hbb_inv;
+    H(idx, idx) -= K * Hrb.transpose();
+    g(idx) -= K * g.segment(cb, sb);
+  }
+  Eigen::MatrixXd Hr = H(keep_cols, keep_cols);
+  Eigen::VectorXd gr = g(keep_cols);
   Eigen::MatrixXd Hs;
   Eigen::VectorXd gs;
-  if (m > 0) {
-    const Eigen::MatrixXd Hmm = 0.5 * (H.topLeftCorner(m, m) + H.topLeftCorner(m, m).transpose());
+  if (m_a > 0) {
+    const Eigen::MatrixXd Hmm = 0.5 * (Hr.topLeftCorner(m_a, m_a) + Hr.topLeftCorner(m_a, m_a).transpose());
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hmm);
-    const double lmax = std::max(es.eigenvalues().cwiseAbs().maxCoeff(), 1e-300);
     const Eigen::VectorXd inv =
-        (es.eigenvalues().array() > eigen_threshold * lmax).select(es.eigenvalues().array().inverse(), 0);
+        (es.eigenvalues().array() > thr_abs).select(es.eigenvalues().array().inverse(), 0);
     const Eigen::MatrixXd Hmm_inv = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
-    const Eigen::MatrixXd Hnm = H.block(m, 0, n, m);
-    Hs = H.bottomRightCorner(n, n) - Hnm * Hmm_inv * Hnm.transpose();
-    gs = g.tail(n) - Hnm * Hmm_inv * g.head(m);
+    const Eigen::MatrixXd Hnm = Hr.block(m_a, 0, n, m_a);
+    Hs = Hr.bottomRightCorner(n, n) - Hnm * Hmm_inv * Hnm.transpose();
+    gs = gr.tail(n) - Hnm * Hmm_inv * gr.head(m_a);
   } else {
-    Hs = H;
-    gs = g;
+    Hs = std::move(Hr);
+    gs = std::move(gr);
   }
   Hs = 0.5 * (Hs + Hs.transpose());
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs);
-  const double lmax = n > 0 ? std::max(es.eigenvalues().maxCoeff(), 1e-300) : 1.0;
-  std::vector<int> keep;
-  for (int i = 0; i < n; ++i)
-    if (es.eigenvalues()[i] > eigen_threshold * lmax) keep.push_back(i);
 
+  // H* = P^T L D L^T P (Cholesky with symmetric pivoting, rank-revealing on a positive
+  // semi-definite matrix: the unobservable directions - the gauge - end up last with D ~ 0). With
+  // y = L^T P dx and c = L^-1 P g*:  ½ dx^T H* dx + g*^T dx = sum_i ½ (sqrt(D_i) y_i + c_i / sqrt(D_i))²
+  // + const, so the prior's rows are J0_i = sqrt(D_i) (L^T P)_i, r0_i = c_i / sqrt(D_i), for the D_i
+  // above the threshold (the gradient has no component along the dropped directions: the cost is
+  // invariant along them).
   MarginalPrior prior;
-  prior.J0.resize(int(keep.size()), n);
-  prior.r0.resize(int(keep.size()));
-  for (std::size_t k = 0; k < keep.size(); ++k) {
-    const double s = es.eigenvalues()[keep[k]];
-    const Eigen::VectorXd v = es.eigenvectors().col(keep[k]);
-    prior.J0.row(int(k)) = std::sqrt(s) * v.transpose();
-    prior.r0[int(k)] = v.dot(gs) / std::sqrt(s);
+  if (n > 0) {
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(Hs);
+    const Eigen::VectorXd D = ldlt.vectorD();
+    const double dmax = std::max(D.maxCoeff(), 1e-300);
+    std::vector<int> keep;
+    for (int i = 0; i < n; ++i)
+      if (D[i] > eigen_threshold * dmax) keep.push_back(i);
+    Eigen::MatrixXd LtP = ldlt.transpositionsP().transpose() * Eigen::MatrixXd::Identity(n, n);  // P^T
+    LtP = ldlt.matrixU() * LtP.transpose();                                                      // L^T P
+    Eigen::VectorXd c = ldlt.transpositionsP() * gs;
+    ldlt.matrixL().solveInPlace(c);
+    prior.J0.resize(int(keep.size()), n);
+    prior.r0.resize(int(keep.size()));
+    for (std::size_t k = 0; k < keep.size(); ++k) {
+      const double sd = std::sqrt(D[keep[k]]);
+      prior.J0.row(int(k)) = sd * LtP.row(keep[k]);
+      prior.r0[int(k)] = c[keep[k]] / sd;
+    }
+  } else {
+    prior.J0.resize(0, 0);
+    prior.r0.resize(0);
   }
   for (double* b : order_kept) {
     const ceres::Manifold* man = manifoldOf(b);

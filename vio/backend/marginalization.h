@@ -11,9 +11,17 @@
 // removed tangent coordinates is
 //   H* = H_nn - H_nm H_mm^+ H_mn,   g* = g_n - H_nm H_mm^+ g_m
 // (H_mm^+ the pseudo-inverse: eigenvalues below a relative threshold are treated as 0, so an
-// unobservable removed direction - a landmark seen from one baseline only - adds nothing).
-// H* = V S V^T (eigenvalues below the threshold dropped) is written as a least-squares prior
-//   r(x) = r0 + J0 * dx,   J0 = S^(1/2) V^T,   r0 = S^(-1/2) V^T g*,
+// unobservable removed direction - a landmark seen from one baseline only - adds nothing). The
+// removed landmarks' inverse depths share no factor with each other, so H_mm's landmark part is
+// diagonal: they are eliminated one by one first, each only where its factors reach, and then the
+// frame's 15 dimensions by an eigen-decomposition (the Schur complement of a Schur complement; for
+// an invertible H_mm exactly the one-step result, tested against it).
+// H* = P^T L D L^T P (Cholesky with symmetric pivoting, rank-revealing on a semi-definite matrix;
+// the directions with D below the threshold - the gauge - dropped) is written as a least-squares
+// prior
+//   r(x) = r0 + J0 * dx,   J0 = D^(1/2) L^T P,   r0 = D^(-1/2) L^-1 P g*,
+// (the same cost as an eigen-decomposition's S^(1/2) V^T; n³/3 flops on the ~160 kept columns
+// against about 9n³ for a symmetric eigen-decomposition with its vectors, Golub & Van Loan §8.3),
 // dx = the stacked Minus(x_k, x0_k) of the kept blocks at their linearization points x0_k, so that
 // ½|r|² = ½ dx^T H* dx + g*^T dx + const. The prior's Jacobian with respect to a block's ambient
 // parameters is J0_k * MinusJacobian(x_k) (first order in x - x0, as VINS-Mono's constant Jacobian),

@@ -60,6 +60,7 @@ void EstimatorOptions::validate() const {
   check(std::isfinite(bearing_sigma_deg) && bearing_sigma_deg > 0, "bearing_sigma_deg", "> 0 [deg]");
   check(std::isfinite(loss_scale_sigma) && loss_scale_sigma > 0, "loss_scale_sigma", "> 0");
   check(max_iterations >= 1 && max_iterations <= 1000, "max_iterations", "an integer in [1, 1000]");
+  check(init_max_iterations >= 1 && init_max_iterations <= 1000, "init_max_iterations", "an integer in [1, 1000]");
   check(std::isfinite(repropagate_threshold_rad) && repropagate_threshold_rad > 0, "repropagate_threshold_rad", "> 0 [rad]");
   check(std::isfinite(triangulation_min_parallax_deg) && triangulation_min_parallax_deg >= 0,
         "triangulation_min_parallax_deg", ">= 0 [deg]");
@@ -193,7 +194,7 @@ FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
   } else {
     triangulateNew();
     const auto t_solve = std::chrono::steady_clock::now();
-    optimize();
+    optimize(options_.max_iterations);
     out.timing.solve_ms = msSince(t_solve);
     removeOutliers();
     out.status = FrameStatus::kTracking;
@@ -320,7 +321,7 @@ bool Estimator::tryInitialize(FrameResult* out) {
   init_records_.push_back(std::move(rec));
   initialized_ = true;
   triangulateNew();
-  optimize();
+  optimize(options_.init_max_iterations);
   removeOutliers();
   return true;
 }
@@ -349,7 +350,7 @@ void Estimator::triangulateNew() {
   }
 }
 
-void Estimator::optimize() {
+void Estimator::optimize(int max_iterations) {
   // Intervals whose start frame's gyro bias moved too far from their linearization point are
   // re-integrated (the first-order bias correction holds near it only).
   for (std::size_t k = 1; k < window_.size(); ++k) {
@@ -360,7 +361,15 @@ void Estimator::optimize() {
   }
   ceres::Problem::Options po;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one loss for all bearing factors
+  // The blocks and factors are built here from the window's own state, not from a user: Ceres's
+  // per-block consistency checks (a third of the problem's construction time) are left out.
+  po.disable_all_safety_checks = true;
   ceres::Problem problem(po);
+  const ceres::CauchyLoss loss(options_.loss_scale_sigma);
+  // No explicit elimination ordering: Ceres's ParameterBlockOrdering sorts a group by block address,
+  // which differs between runs and would change the order of floating-point sums in the Schur
+  // complement (results no longer byte-identical); Ceres's own ordering follows insertion order.
   for (auto& f : window_) {
     problem.AddParameterBlock(f->pose, 7, pose_manifold_.get());
     problem.AddParameterBlock(f->sb, 9);
@@ -387,7 +396,7 @@ void Estimator::optimize() {
       Frame* fj = frameById(lm.obs[j].frame_id);
       problem.AddResidualBlock(
           BearingResidual::create(oa.f, lm.obs[j].f, oa.fdot, lm.obs[j].fdot, td0_, td0_, sigma),
-          new ceres::CauchyLoss(options_.loss_scale_sigma), anchor->pose, fj->pose, ex_, &lm.inv_depth, td_);
+          const_cast<ceres::CauchyLoss*>(&loss), anchor->pose, fj->pose, ex_, &lm.inv_depth, td_);
     }
   }
   // The gauge (position, yaw) is free: remember the oldest frame's, put it back afterwards.
@@ -398,7 +407,7 @@ void Estimator::optimize() {
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
   so.trust_region_strategy_type = ceres::DOGLEG;
-  so.max_num_iterations = options_.max_iterations;
+  so.max_num_iterations = max_iterations;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
