@@ -54,6 +54,11 @@ add_dependencies(generate_cli_tests palsim)
 palsim_add_test(bag_tests SOURCES sequence/bag_test.cpp DEPS palsim_rosbag_io palsim_rosbag opencv_core opencv_imgcodecs)
 set_target_properties(bag_tests PROPERTIES CXX_STANDARD 17)  # ROS1 message headers are not C++20
 add_dependencies(bag_tests palsim)
+# SequenceBagReader: palsim's own bags (none / lz4 / bz2) read back bit for bit; hand-made bags for
+# encodings, padded steps, out-of-order stamps, wrong topics and types, truncated and non-bag files.
+palsim_add_test(bag_reader_tests SOURCES sequence/bag_reader_test.cpp
+                DEPS palsim_rosbag_io palsim_rosbag opencv_core opencv_imgcodecs opencv_imgproc Threads::Threads)
+set_target_properties(bag_reader_tests PROPERTIES CXX_STANDARD 17)  # writes ROS1 messages itself
 
 # VIO front end on a rendered half-resolution PAL sequence: band, separation, determinism, gyro seed.
 palsim_add_test(vio_frontend_tests SOURCES vio/frontend_test.cpp

@@ -16,7 +16,9 @@
 #include <opencv2/core.hpp>
 
 #include "eval/vio_report.h"
+#include "sim/imu/imu_model.h"
 #include "sim/io/euroc.h"
+#include "sim/rosbag/bag_reader.h"
 #include "sim/sequence/config.h"
 #include "tools/cli_common.h"
 #include "tools/cli_files.h"
@@ -38,6 +40,7 @@ struct VioCliOptions {
   std::string seq;
   std::string config;
   std::string calib;
+  std::string image_topic, imu_topic;
   std::string band;
   std::string frames;
   std::string out = "palsim_vio/est.tum";
@@ -53,6 +56,93 @@ struct BenchVioOptions {
   int frames = -1;
   int threads = -1;
 };
+
+bool isBagFile(const std::string& path) {
+  std::error_code ec;
+  return fs::path(path).extension() == ".bag" && !fs::is_directory(path, ec);
+}
+
+// An LF-VIO / VINS config's topic key (image_topic, imu_topic); empty when the file has none or is
+// another format.
+std::string configTopic(const std::string& calib, const char* key) {
+  if (calib.empty() || io::detectFormat(calib) != io::CalibrationFormat::kCamodocalYaml) return "";
+  cv::FileStorage fsr(calib, cv::FileStorage::READ);
+  const cv::FileNode n = fsr[key];
+  return n.isString() ? std::string(n) : std::string();
+}
+
+// A Kalibr camchain's cam0.rostopic; empty otherwise.
+std::string kalibrImageTopic(const std::string& calib) {
+  if (calib.empty() || io::detectFormat(calib) != io::CalibrationFormat::kKalibrYaml) return "";
+  const YAML::Node n = YAML::LoadFile(calib)["cam0"]["rostopic"];
+  return n && n.IsScalar() ? n.as<std::string>() : std::string();
+}
+
+// The topic to read: the option, else the calibration file's, else the bag's only topic of that type.
+std::string chooseTopic(const std::string& bag, const std::string& option, const std::string& from_config,
+                        const char* type, const char* flag) {
+  if (!option.empty()) return option;
+  if (!from_config.empty()) return from_config;
+  const std::vector<std::string> t = rosbag_io::topicsOfType(bag, type);
+  if (t.size() == 1) return t.front();
+  std::string list;
+  for (const std::string& x : t) list += (list.empty() ? "" : ", ") + x;
+  throw InputError(bag + ": " + (t.empty() ? std::string("no ") + type + " topic" : std::string("several ") + type + " topics (" + list + ")") +
+                   "; name one with " + flag + " or the calibration file's " +
+                   (std::string(flag) == "--image-topic" ? "image_topic" : "imu_topic"));
+}
+
+// A ROS bag as a sequence: the calibration (with T_body_cam and td) from --calib, the IMU and the
+// image stamps from the bag; the images are read from it frame by frame (image_source).
+std::unique_ptr<rosbag_io::SequenceBagReader> openSequenceBag(const VioCliOptions& o, io::EurocSequence* seq) {
+  if (o.calib.empty())
+    throw InputError(o.seq + ": a bag needs --calib FILE (LF-VIO / VINS config, camodocal yaml, Kalibr camchain or OCamCalib)");
+  *seq = io::readCalibrationAsSequence(o.calib);
+  seq->root = o.seq;
+  std::string image_from_config = configTopic(o.calib, "image_topic");
+  if (image_from_config.empty()) image_from_config = kalibrImageTopic(o.calib);
+  const std::string image_topic = chooseTopic(o.seq, o.image_topic, image_from_config, "sensor_msgs/Image", "--image-topic");
+  const std::string imu_topic = chooseTopic(o.seq, o.imu_topic, configTopic(o.calib, "imu_topic"), "sensor_msgs/Imu", "--imu-topic");
+  auto bag = std::make_unique<rosbag_io::SequenceBagReader>(o.seq, image_topic, imu_topic);
+  seq->imu.reserve(bag->imu().size());
+  for (const rosbag_io::ImuSample& s : bag->imu()) seq->imu.push_back({s.t_ns, s.gyro_radps, s.accel_mps2});
+  const std::vector<std::int64_t>& stamps = bag->imageStamps();
+  seq->images.reserve(stamps.size());
+  for (std::size_t k = 0; k < stamps.size(); ++k)
+    seq->images.push_back({stamps[k], o.seq + ": " + image_topic + " message " + std::to_string(k) + " (stamp " +
+                                          std::to_string(stamps[k]) + " ns)"});
+  return bag;
+}
+
+// The IMU noise of an LF-VIO / VINS config (acc_n gyr_n acc_w gyr_w, VINS's per-sample convention),
+// converted to densities at the IMU's rate (the bag's mean sample rate), when it has all four keys.
+bool readVinsNoise(const std::string& calib, const std::vector<io::ImuSample>& imu, vio::ImuNoise* noise,
+                   std::string* source) {
+  if (calib.empty() || imu.size() < 2 || io::detectFormat(calib) != io::CalibrationFormat::kCamodocalYaml) return false;
+  cv::FileStorage fsr(calib, cv::FileStorage::READ);
+  double v[4];
+  const char* keys[] = {"acc_n", "gyr_n", "acc_w", "gyr_w"};
+  for (int i = 0; i < 4; ++i) {
+    const cv::FileNode n = fsr[keys[i]];
+    if (!n.isReal() && !n.isInt()) return false;
+    v[i] = double(n);
+  }
+  const double rate_hz = double(imu.size() - 1) / (1e-9 * double(imu.back().t_ns - imu.front().t_ns));
+  imu::ImuNoiseOptions c;
+  try {
+    c = imu::ImuNoiseOptions::fromVins(v[0], v[1], v[2], v[3], rate_hz);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(calib + ": " + e.what());
+  }
+  noise->acc_n = c.accelerometer_noise_density;
+  noise->gyr_n = c.gyroscope_noise_density;
+  noise->acc_w = c.accelerometer_random_walk;
+  noise->gyr_w = c.gyroscope_random_walk;
+  char buf[96];
+  std::snprintf(buf, sizeof buf, " (acc_n gyr_n acc_w gyr_w, VINS convention at %.1f Hz)", rate_hz);
+  *source = calib + buf;
+  return true;
+}
 
 // The IMU noise of a EuRoC sensor.yaml (Kalibr units), when SEQ has one with all four keys.
 bool readSensorNoise(const std::string& path, vio::ImuNoise* noise, std::string* source) {
@@ -193,12 +283,21 @@ void runVioCommand(const VioCliOptions& o) {
     return;
   }
   if (o.seq.empty()) throw CLI::RequiredError("SEQ");
-  const io::EurocSequence seq = io::readEurocSequence(o.seq, {}, o.calib);
-  if (!seq.calibration) throw InputError(o.seq + ": no calibration (SEQ/calib/ or --calib FILE)");
-  if (seq.imu.empty()) throw InputError(o.seq + ": no IMU (mav0/imu0/data.csv)");
   std::string noise_source = o.config.empty() ? "defaults" : o.config;
-  if (cfg.noise_from_sequence)
-    readSensorNoise((fs::path(o.seq) / "mav0/imu0/sensor.yaml").string(), &cfg.estimator.imu_noise, &noise_source);
+  std::unique_ptr<rosbag_io::SequenceBagReader> bag;
+  io::EurocSequence seq;
+  if (isBagFile(o.seq)) {
+    bag = openSequenceBag(o, &seq);
+    if (cfg.noise_from_sequence) readVinsNoise(o.calib, seq.imu, &cfg.estimator.imu_noise, &noise_source);
+  } else {
+    if (!o.image_topic.empty() || !o.imu_topic.empty())
+      throw InputError(o.seq + ": --image-topic and --imu-topic are for ROS bags (SEQ.bag), not folders");
+    seq = io::readEurocSequence(o.seq, {}, o.calib);
+    if (cfg.noise_from_sequence)
+      readSensorNoise((fs::path(o.seq) / "mav0/imu0/sensor.yaml").string(), &cfg.estimator.imu_noise, &noise_source);
+  }
+  if (!seq.calibration) throw InputError(o.seq + ": no calibration (SEQ/calib/ or --calib FILE)");
+  if (seq.imu.empty()) throw InputError(o.seq + (bag ? ": no IMU messages" : ": no IMU (mav0/imu0/data.csv)"));
   try {
     cfg.estimator.validate();
   } catch (const std::invalid_argument& e) {
@@ -211,12 +310,14 @@ void runVioCommand(const VioCliOptions& o) {
     so.first_frame = std::isfinite(a) ? std::int64_t(a) : 0;
     so.end_frame = std::isfinite(b) ? std::int64_t(b) : -1;
   }
+  if (bag) so.image_source = [&bag](std::int64_t k) { return bag->image(std::size_t(k)); };
   const auto& cam = seq.calibration->camera;
   std::printf("palsim vio: %s, %zu images %dx%d, %zu IMU samples; calibration %s; T_body_cam from %s; td %.6f s from %s; "
               "IMU noise from %s\n",
               o.seq.c_str(), seq.images.size(), cam.width(), cam.height(), seq.imu.size(), seq.calibration_path.c_str(),
               seq.T_body_cam_source.empty() ? "(identity)" : seq.T_body_cam_source.c_str(), seq.td_s,
               seq.td_source.empty() ? "(0)" : seq.td_source.c_str(), noise_source.c_str());
+  if (bag) std::printf("  from the bag's topics %s (images) and %s (IMU)\n", bag->imageTopic().c_str(), bag->imuTopic().c_str());
   std::fflush(stdout);
   ProgressBar bar("vio", "frames");
   const auto t0 = std::chrono::steady_clock::now();
@@ -318,9 +419,13 @@ void runBenchVio(const BenchVioOptions& b) {
 void addVioRun(CLI::App& app, CLI::App* vio) {
   auto o = std::make_shared<VioCliOptions>();
   vio->require_subcommand(0, 1);
-  vio->add_option("SEQ", o->seq, "Sequence folder (EuRoC layout; palsim sequences carry ground truth)");
+  vio->add_option("SEQ", o->seq, "Sequence folder (EuRoC layout; palsim sequences carry ground truth) or ROS1 bag (SEQ.bag, with --calib)");
   vio->add_option("--config,-c", o->config, "vio.yaml with the estimator's options (defaults: config/vio/vio.yaml)");
   vio->add_option("--calib", o->calib, "Calibration file instead of SEQ/calib/ (camodocal, LF-VIO config, Kalibr, OCamCalib)");
+  vio->add_option("--image-topic", o->image_topic,
+                  "Bag: sensor_msgs/Image topic (default: the calibration file's image_topic, else the bag's only one)");
+  vio->add_option("--imu-topic", o->imu_topic,
+                  "Bag: sensor_msgs/Imu topic (default: the calibration file's imu_topic, else the bag's only one)");
   vio->add_option("--band", o->band, "Valid band MIN:MAX in degrees from the optical axis (default: the calibration's)");
   vio->add_option("--frames", o->frames, "Frames A:B of the image list (B exclusive)");
   vio->add_option("--out,-o", o->out, "Trajectory (TUM, T_world_body on the IMU clock); frames.csv, init.csv and vio.yaml go beside it")

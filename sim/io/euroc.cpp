@@ -502,6 +502,35 @@ std::vector<ImuSample> readEurocImu(const std::string& csv_path) {
   return samples;
 }
 
+namespace {
+
+// The calibration given as a file: the camera, and the extrinsic and td sources it holds.
+void readGivenCalibration(const std::string& calib_path, EurocSequence* seq, Sources* sources) {
+  seq->calibration = readCalibration(calib_path);
+  seq->calibration_path = calib_path;
+  switch (detectFormat(calib_path)) {
+    case CalibrationFormat::kKalibrYaml:
+      readKalibrExtras(calib_path, sources);
+      break;
+    case CalibrationFormat::kCamodocalYaml:
+      readLfvioExtras(calib_path, sources);
+      break;
+    case CalibrationFormat::kOcamCalibTxt:
+      break;
+  }
+}
+
+}  // namespace
+
+EurocSequence readCalibrationAsSequence(const std::string& calib_path) {
+  EurocSequence seq;
+  seq.root = calib_path;
+  Sources sources;
+  readGivenCalibration(calib_path, &seq, &sources);
+  resolve(sources, &seq);
+  return seq;
+}
+
 EurocSequence readEurocSequence(const std::string& dir, const EurocReadOptions& options,
                                 const std::string& calib_path) {
   std::error_code ec;
@@ -524,18 +553,7 @@ EurocSequence readEurocSequence(const std::string& dir, const EurocReadOptions& 
   if (isFile(sensor_yaml)) readSensorYaml(sensor_yaml, &sources);
 
   if (!calib_path.empty()) {
-    seq.calibration = readCalibration(calib_path);
-    seq.calibration_path = calib_path;
-    switch (detectFormat(calib_path)) {
-      case CalibrationFormat::kKalibrYaml:
-        readKalibrExtras(calib_path, &sources);
-        break;
-      case CalibrationFormat::kCamodocalYaml:
-        readLfvioExtras(calib_path, &sources);
-        break;
-      case CalibrationFormat::kOcamCalibTxt:
-        break;
-    }
+    readGivenCalibration(calib_path, &seq, &sources);
   } else {
     const fs::path calib_dir = root / "calib";
     const std::string camodocal = join(calib_dir, "cam0_camodocal.yaml");

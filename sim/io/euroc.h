@@ -101,6 +101,12 @@ struct EurocReadOptions {
 EurocSequence readEurocSequence(const std::string& dir, const EurocReadOptions& options = {},
                                 const std::string& calib_path = "");
 
+/// A sequence of a calibration file alone, for streams that come from elsewhere (a ROS bag): the
+/// calibration, T_body_cam and td read from calib_path exactly as readEurocSequence(dir, options,
+/// calib_path) reads them (a folder's mav0/cam0/sensor.yaml aside); no images, no IMU; root =
+/// calib_path.
+EurocSequence readCalibrationAsSequence(const std::string& calib_path);
+
 /// mav0/cam0/data.csv alone (image_dir = the folder the filenames are relative to).
 std::vector<EurocImage> readEurocImageList(const std::string& csv_path, const std::string& image_dir,
                                            bool check_files = true);

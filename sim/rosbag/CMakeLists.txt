@@ -1,7 +1,8 @@
-# ROS1 bag writing and inspection (rosbag_storage). Built as C++17: ROS1's generated message headers
-# use std::allocator<void>::rebind, removed in C++20. Its header exposes only Eigen and the STL.
+# ROS1 bag writing, inspection and reading (rosbag_storage). Built as C++17: ROS1's generated message
+# headers use std::allocator<void>::rebind, removed in C++20. Its headers expose only Eigen, OpenCV
+# core (bag_reader.h's cv::Mat) and the STL.
 palsim_add_library(palsim_rosbag_io
-  SOURCES rosbag_io.cpp
-  PUBLIC_DEPS Eigen3::Eigen
-  PRIVATE_DEPS palsim_rosbag opencv_core opencv_imgcodecs)
+  SOURCES rosbag_io.cpp bag_reader.cpp
+  PUBLIC_DEPS Eigen3::Eigen opencv_core
+  PRIVATE_DEPS palsim_rosbag opencv_imgcodecs opencv_imgproc)
 set_target_properties(palsim_rosbag_io PROPERTIES CXX_STANDARD 17)

@@ -106,17 +106,19 @@ TEST(VioTrackCli, BandOptionAndBadInput) {
 
 namespace {
 
-// `palsim vio SEQ`: 4 s of handheld motion at 20 Hz (initializes after about 1 s), no range maps.
+// `palsim vio SEQ`: 4 s of handheld motion at 20 Hz (initializes after about 1 s), no range maps; the
+// ROS1 bag of it beside the folder (vio_run_cli_test.bag).
 const char* kRunConfig = R"(name: vio_run_cli_test
 seed: 12
 scene: {room_texture_size: 512}
 calibration: PALSIM_SOURCE/config/calib/pal_640x480_camodocal.yaml
 trajectory: {type: palvio_motion, duration_s: 4.0, seed: 7}
 camera: {rate_hz: 20, spp: 1, write_depth: false}
+bag: {enabled: true}
 )";
 
 fs::path runSequenceDir() {
-  return palsim::testing::cachedSequence("vio_run_cli_test_v1", [](const fs::path& out) {
+  return palsim::testing::cachedSequence("vio_run_cli_test_v2", [](const fs::path& out) {
     const fs::path cfg = out.string() + ".yaml";
     std::string text = kRunConfig;
     text.replace(text.find("PALSIM_SOURCE"), 13, PALSIM_SOURCE_DIR);
@@ -176,6 +178,62 @@ TEST(VioRunCli, RunsScoresAndReports) {
   sa << a.rdbuf();
   sb << b.rdbuf();
   EXPECT_EQ(sa.str(), sb.str());
+  fs::remove_all(out);
+}
+
+std::string fileText(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The same sequence as a folder and as a ROS1 bag with the generated LF-VIO config, given as it is
+// (topics, camera, extrinsics and td from it): the same trajectory, byte for byte, with the IMU
+// noise fixed in a vio.yaml for both runs and with the defaults (the folder's noise from its
+// sensor.yaml in Kalibr units, the bag's from the config's VINS-convention keys).
+TEST(VioRunCli, BagAndFolderGiveTheSameTrajectory) {
+  const fs::path seq = runSequenceDir();
+  const fs::path bag = seq / "vio_run_cli_test.bag";
+  ASSERT_TRUE(fs::exists(bag));
+  const fs::path out = palsim::testing::freshTempDir("palsim_vio_run", "bag");
+  std::ofstream(out / "noise.yaml") << "imu:\n  noise_from_sequence: false\n  acc_n: 0.002\n  gyr_n: 0.00017\n"
+                                       "  acc_w: 0.003\n  gyr_w: 2.0e-5\n";
+  const std::string cfg = " --config " + (out / "noise.yaml").string();
+  const auto folder = runPalsim("vio " + seq.string() + cfg + " --out " + (out / "folder" / "est.tum").string() + " -q");
+  ASSERT_EQ(folder.exit_code, 0) << folder.out;
+  const auto from_bag = runPalsim("vio " + bag.string() + " --calib " + (seq / "calib" / "lfvio_config.yaml").string() +
+                                  cfg + " --out " + (out / "bag" / "est.tum").string() + " -q");
+  ASSERT_EQ(from_bag.exit_code, 0) << from_bag.out;
+  EXPECT_NE(from_bag.out.find("/mindvision/mindvision/left/image_mono"), std::string::npos) << from_bag.out;
+  const std::string a = fileText(out / "folder" / "est.tum"), b = fileText(out / "bag" / "est.tum");
+  EXPECT_GT(dataLines(out / "bag" / "est.tum"), 15u);
+  EXPECT_EQ(a, b);
+
+  // With the defaults the bag's noise comes from the config's acc_n .. gyr_w at the bag's IMU rate,
+  // the folder's from sensor.yaml: the conversion lands on the same densities, and on the same bytes.
+  const auto defaults = runPalsim("vio " + bag.string() + " --calib " + (seq / "calib" / "lfvio_config.yaml").string() +
+                                  " --out " + (out / "bag_defaults" / "est.tum").string() + " -q");
+  ASSERT_EQ(defaults.exit_code, 0) << defaults.out;
+  EXPECT_NE(defaults.out.find("VINS convention at 200.0 Hz"), std::string::npos) << defaults.out;
+  const auto folder_defaults = runPalsim("vio " + seq.string() + " --out " + (out / "folder_defaults" / "est.tum").string() + " -q");
+  ASSERT_EQ(folder_defaults.exit_code, 0) << folder_defaults.out;
+  EXPECT_EQ(fileText(out / "bag_defaults" / "est.tum"), fileText(out / "folder_defaults" / "est.tum"));
+
+  // Bad input: no calibration, a topic that is not there (the message lists those that are), topic
+  // options on a folder; nothing written.
+  const auto no_calib = runPalsim("vio " + bag.string() + " --out " + (out / "x" / "est.tum").string());
+  EXPECT_NE(no_calib.exit_code, 0);
+  EXPECT_NE(no_calib.out.find("needs --calib"), std::string::npos) << no_calib.out;
+  const auto no_topic = runPalsim("vio " + bag.string() + " --calib " + (seq / "calib" / "lfvio_config.yaml").string() +
+                                  " --image-topic /cam0/image_raw --out " + (out / "x" / "est.tum").string());
+  EXPECT_NE(no_topic.exit_code, 0);
+  EXPECT_NE(no_topic.out.find("/cam0/image_raw"), std::string::npos) << no_topic.out;
+  EXPECT_NE(no_topic.out.find("/mindvision/mindvision/left/image_mono"), std::string::npos) << no_topic.out;
+  const auto folder_topic = runPalsim("vio " + seq.string() + " --imu-topic /imu --out " + (out / "x" / "est.tum").string());
+  EXPECT_NE(folder_topic.exit_code, 0);
+  EXPECT_NE(folder_topic.out.find("for ROS bags"), std::string::npos) << folder_topic.out;
+  EXPECT_FALSE(fs::exists(out / "x"));
   fs::remove_all(out);
 }
 

@@ -59,7 +59,13 @@ SequenceVioResult runVio(const io::EurocSequence& seq, const SequenceVioOptions&
   auto image = [&](std::int64_t k) {
     if (options.images) return (*options.images)[std::size_t(k - first)];
     const auto t0 = std::chrono::steady_clock::now();
-    cv::Mat img = readFrontendImage(seq.images[std::size_t(k)].path, cam.width(), cam.height());
+    cv::Mat img;
+    if (options.image_source) {
+      img = options.image_source(k);
+      checkFrontendImage(img, seq.images[std::size_t(k)].path, cam.width(), cam.height());
+    } else {
+      img = readFrontendImage(seq.images[std::size_t(k)].path, cam.width(), cam.height());
+    }
     read_ms += msSince(t0);
     return img;
   };

@@ -20,6 +20,11 @@ struct SequenceVioOptions {
   std::int64_t end_frame = -1;   ///< one past the last frame; -1 = to the end
   /// When set: the decoded images of [first_frame, end_frame), used instead of reading the files.
   const std::vector<cv::Mat>* images = nullptr;
+  /// When set (and `images` is not): image k (an index into seq.images) comes from here instead of
+  /// the file seq.images[k].path - a ROS bag's message, say (seq.images[k].path then names it in
+  /// errors). Called in frame order from one thread at a time; the image must be 8-bit one-channel
+  /// and of the calibration's size (FrontendError otherwise).
+  std::function<cv::Mat(std::int64_t)> image_source;
   /// Called after each frame with (frames done, frames total).
   std::function<void(std::int64_t, std::int64_t)> progress;
   /// The front end of frame k+1 runs on a second thread while the back end works on frame k (the

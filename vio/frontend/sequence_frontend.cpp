@@ -10,15 +10,19 @@ namespace palsim::vio {
 cv::Mat readFrontendImage(const std::string& path, int width, int height) {
   const cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (img.empty()) throw FrontendError(path + ": cannot read the image (missing or not an image file)");
+  checkFrontendImage(img, path, width, height);
+  return img;
+}
+
+void checkFrontendImage(const cv::Mat& img, const std::string& what, int width, int height) {
   if (img.type() != CV_8UC1)
-    throw FrontendError(path + ": expected an 8-bit single-channel (gray) image, got " + std::to_string(img.channels()) +
+    throw FrontendError(what + ": expected an 8-bit single-channel (gray) image, got " + std::to_string(img.channels()) +
                         " channel(s) of " + (img.depth() == CV_8U ? "8" : img.depth() == CV_16U ? "16" : "other") +
                         "-bit samples");
   if (img.cols != width || img.rows != height)
-    throw FrontendError(path + ": expected " + std::to_string(width) + "x" + std::to_string(height) +
+    throw FrontendError(what + ": expected " + std::to_string(width) + "x" + std::to_string(height) +
                         " pixels (the calibration's size), got " + std::to_string(img.cols) + "x" +
                         std::to_string(img.rows));
-  return img;
 }
 
 std::pair<std::int64_t, std::int64_t> frameRange(const io::EurocSequence& seq, std::int64_t first_frame,

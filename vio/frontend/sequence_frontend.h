@@ -35,6 +35,10 @@ struct SequenceFrontendResult {
 /// the file and what was expected otherwise (unreadable, colour, 16-bit, another size).
 cv::Mat readFrontendImage(const std::string& path, int width, int height);
 
+/// The checks of readFrontendImage on an image from elsewhere (a bag message): 8-bit one channel,
+/// width x height; FrontendError starting with `what` otherwise.
+void checkFrontendImage(const cv::Mat& img, const std::string& what, int width, int height);
+
 /// The frames [first, end) a runner processes: end_frame < 0 means to the end, a range past it is
 /// cut; FrontendError naming seq when the range is empty. `images`, when given, must hold one
 /// decoded image per frame of the range (else a bug: abort naming `caller`).
