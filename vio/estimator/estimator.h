@@ -66,8 +66,8 @@ struct EstimatorOptions {
   double bearing_sigma_deg = 0.02;   ///< the tracker's bearing noise (measured), whitens the bearing factor
   double loss_scale_sigma = 2.0;     ///< Cauchy loss scale, in units of bearing_sigma
   /// Solver budget per frame (iterations, never seconds). The window starts each frame from the last
-  /// solution, so few iterations suffice: 2 was as accurate as 4 on the default sequences (ATE 3.9 vs
-  /// 4.6 mm on the 60 s one, 13.5 vs 12.9 mm on id01) at 0.6 of the solve time.
+  /// solution, so few iterations suffice: 2 was as accurate as 4 on the default sequences (ATE 3.6 vs
+  /// 4.6 mm on the 60 s one, 13.3 vs 12.9 mm on id01; vio/README.md) at 0.6 of the solve time.
   int max_iterations = 2;
   /// Budget of the first solve after an initialization, which starts from the alignment's estimate.
   int init_max_iterations = 8;
