@@ -233,6 +233,13 @@ TEST(VioRunCli, BagAndFolderGiveTheSameTrajectory) {
   const auto folder_topic = runPalsim("vio " + seq.string() + " --imu-topic /imu --out " + (out / "x" / "est.tum").string());
   EXPECT_NE(folder_topic.exit_code, 0);
   EXPECT_NE(folder_topic.out.find("for ROS bags"), std::string::npos) << folder_topic.out;
+  // Images of another size than the calibration: the error names the bag message and both sizes.
+  const auto wrong_size = runPalsim("vio " + bag.string() + " --calib " + std::string(PALSIM_SOURCE_DIR) +
+                                    "/config/calib/pal_camodocal.yaml --out " + (out / "x" / "est.tum").string() + " -q");
+  EXPECT_NE(wrong_size.exit_code, 0);
+  EXPECT_NE(wrong_size.out.find("message 0"), std::string::npos) << wrong_size.out;
+  EXPECT_NE(wrong_size.out.find("expected 1280x960 pixels (the calibration's size), got 640x480"), std::string::npos)
+      << wrong_size.out;
   EXPECT_FALSE(fs::exists(out / "x"));
   fs::remove_all(out);
 }
