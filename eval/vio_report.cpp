@@ -193,6 +193,8 @@ const char* toString(VioFrameStatus s) {
       return "tracking";
     case VioFrameStatus::kFailed:
       return "failed";
+    case VioFrameStatus::kSkipped:
+      return "skipped";
   }
   return "?";
 }
@@ -213,7 +215,7 @@ std::vector<VioFrame> readVioFramesCsv(const std::string& path) {
     const std::string& st = row.fields[c[2]];
     bool known = false;
     for (const VioFrameStatus s : {VioFrameStatus::kInitializing, VioFrameStatus::kInitialized,
-                                   VioFrameStatus::kTracking, VioFrameStatus::kFailed}) {
+                                   VioFrameStatus::kTracking, VioFrameStatus::kFailed, VioFrameStatus::kSkipped}) {
       if (st == toString(s)) {
         fr.status = s;
         known = true;
@@ -222,7 +224,7 @@ std::vector<VioFrame> readVioFramesCsv(const std::string& path) {
     if (!known)
       internal::csvFail(
           path, row.line,
-          "column 'status': expected initializing, initialized, tracking or failed, got '" + st + "'");
+          "column 'status': expected initializing, initialized, tracking, failed or skipped, got '" + st + "'");
     const std::int64_t kf = internal::csvInt(f, row, c[3], kFrameColumns[3]);
     if (kf != 0 && kf != 1)
       internal::csvFail(path, row.line, "column 'keyframe': expected 0 or 1, got " + row.fields[c[3]]);

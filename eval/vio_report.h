@@ -77,8 +77,9 @@
 
 namespace palsim::eval {
 
-enum class VioFrameStatus { kInitializing, kInitialized, kTracking, kFailed };
-/// "initializing", "initialized", "tracking", "failed".
+enum class VioFrameStatus { kInitializing, kInitialized, kTracking, kFailed, kSkipped };
+/// "initializing", "initialized", "tracking", "failed", "skipped" (no state: the estimator left
+/// the frame out, e.g. over an IMU gap).
 const char* toString(VioFrameStatus status);
 
 /// One row of frames.csv (see the top).

@@ -379,7 +379,7 @@ TEST_F(VioReport, BadRunFilesGiveLocatedErrors) {
            "1200000000,1190000000,lost,0,1,0,1,1,1,1,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan");
   EXPECT_NE(errorOf("b").find(run("b") +
                               "/frames.csv: line 5: column 'status': expected initializing, initialized, "
-                              "tracking or failed, got 'lost'"),
+                              "tracking, failed or skipped, got 'lost'"),
             std::string::npos)
       << errorOf("b");
   // A wrong column count.

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <random>
 #include <opencv2/core/utility.hpp>
 #include <string>
 
@@ -146,6 +148,81 @@ TEST_F(EstimatorOnSequence, BrokenConventionsBreakTheBounds) {
     io::EurocSequence s = seq_;
     for (io::ImuSample& x : s.imu) x.accel_mps2 = -x.accel_mps2;
     EXPECT_FALSE(withinBounds(run(s)));
+  }
+}
+
+// Hard conditions made from the same sequence (real data is not this clean). For each: no NaN in any
+// state, and either no failure with the trajectory within the nominal bounds (scaled where the
+// condition itself costs accuracy), or a failure that is detected, reported and followed by a
+// re-initialization. Frames inside an IMU gap are reported as skipped (one integration step has a
+// singular covariance; it threw before). The figures are printed.
+struct HardCase {
+  const char* name;
+  std::function<void(io::EurocSequence*)> make;
+  double bound_scale = 1;  ///< the nominal bounds times this (see the jitter case)
+  bool expect_skipped = false;  ///< frames inside an IMU gap are left out (status skipped), not failed
+};
+
+TEST_F(EstimatorOnSequence, HoldsUpUnderHardConditions) {
+  const std::vector<HardCase> cases = {
+      {"10 % of the frames dropped (every tenth image missing)",
+       [](io::EurocSequence* s) {
+         std::vector<io::EurocImage> kept;
+         for (std::size_t k = 0; k < s->images.size(); ++k)
+           if (k % 10 != 9) kept.push_back(s->images[k]);
+         s->images = kept;
+       }},
+      {"an IMU gap of 0.2 s (samples missing from 5.0 s to 5.2 s after the first image)",
+       [](io::EurocSequence* s) {
+         const std::int64_t t0 = s->images.front().t_ns + 5'000'000'000, t1 = t0 + 200'000'000;
+         std::vector<io::ImuSample> kept;
+         for (const io::ImuSample& x : s->imu)
+           if (x.t_ns < t0 || x.t_ns > t1) kept.push_back(x);
+         s->imu = kept;
+       },
+       1.0, true},
+      {"image stamps jittered (sigma 1 ms, the images rendered at the true times)",
+       [](io::EurocSequence* s) {
+         std::mt19937_64 rng(17);
+         std::normal_distribution<double> n(0.0, 1e6);
+         for (io::EurocImage& im : s->images) im.t_ns += std::llround(n(rng));
+       },
+       // The estimator takes the stamps as true: 1 ms at this profile's rotation rates (about 1 rad/s)
+       // misplaces each frame by about 1 mrad, three times the bearing noise the factors are weighted
+       // with (0.02 deg = 0.35 mrad), so errors about three times the nominal ones are what to expect.
+       3.0},
+  };
+  for (const HardCase& c : cases) {
+    SCOPED_TRACE(c.name);
+    std::printf("  %s:\n", c.name);
+    io::EurocSequence s = seq_;
+    c.make(&s);
+    const VioRun r = run(s);
+    EXPECT_TRUE(r.finite);
+    ASSERT_TRUE(r.scored);
+    int skipped = 0;
+    for (const vio::FrameResult& f : r.result.frames) skipped += f.status == vio::FrameStatus::kSkipped;
+    if (skipped > 0) std::printf("    %d frame(s) skipped\n", skipped);
+    EXPECT_EQ(skipped > 0, c.expect_skipped);
+    if (r.failures == 0) {
+      EXPECT_EQ(r.init_s <= kMaxInitS, true);
+      EXPECT_LE(r.eval.ate_m.rmse, c.bound_scale * kMaxAteM);
+      EXPECT_LE(r.eval.rpe_t_pct, c.bound_scale * kMaxRpeTPct);
+      EXPECT_LE(r.eval.rpe_r_deg_per_m, c.bound_scale * kMaxRpeRDegPerM);
+    } else {
+      // A failure must say why, and initialization must come back.
+      int failed = -1, reinit = -1;
+      for (std::size_t k = 0; k < r.result.frames.size(); ++k) {
+        const vio::FrameResult& f = r.result.frames[k];
+        if (f.status == vio::FrameStatus::kFailed && failed < 0) {
+          failed = int(k);
+          EXPECT_FALSE(f.message.empty());
+          std::printf("    failure at frame %zu: %s\n", k, f.message.c_str());
+        }
+        if (f.status == vio::FrameStatus::kInitialized && failed >= 0 && reinit < 0) reinit = int(k);
+      }
+      EXPECT_GT(reinit, failed);
+    }
   }
 }
 

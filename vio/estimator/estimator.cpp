@@ -44,6 +44,7 @@ const char* toString(FrameStatus s) {
     case FrameStatus::kInitialized: return "initialized";
     case FrameStatus::kTracking: return "tracking";
     case FrameStatus::kFailed: return "failed";
+    case FrameStatus::kSkipped: return "skipped";
   }
   return "?";
 }
@@ -153,6 +154,15 @@ FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
       reset();
       out.status = was ? FrameStatus::kFailed : FrameStatus::kInitializing;
       out.message = "no IMU samples cover the interval since the previous frame";
+    } else if (pre->numSteps() < 2) {
+      // One integration step, between two samples around an IMU gap: its covariance is singular
+      // (position and velocity driven by the same noise), so it cannot weigh a factor. The frame is
+      // left out; the next one integrates from the previous window frame over the samples that come.
+      out.status = FrameStatus::kSkipped;
+      out.message = "skipped: fewer than 2 IMU samples since the previous window frame (IMU gap)";
+      out.timing.backend_ms = msSince(t_back);
+      out.timing.total_ms = out.timing.frontend_ms + out.timing.backend_ms;
+      return out;
     } else {
       frame->imu = pre;
       std::copy(prev.sb, prev.sb + 9, frame->sb);

@@ -92,7 +92,9 @@ struct EstimatorOptions {
   void validate() const;
 };
 
-enum class FrameStatus { kInitializing, kInitialized, kTracking, kFailed };
+/// kSkipped: the image was tracked but not added to the window (fewer than 2 IMU samples since the
+/// previous window frame, an IMU gap); no state, the window waits for the IMU to come back.
+enum class FrameStatus { kInitializing, kInitialized, kTracking, kFailed, kSkipped };
 const char* toString(FrameStatus s);
 
 struct FrameTiming {
