@@ -26,6 +26,15 @@ Eigen::MatrixXd toTangent(const Eigen::MatrixXd& J_amb, const ceres::Manifold* m
   return J_amb * P;
 }
 
+// The pseudo-inverse of a symmetric block: eigenvalues at or below thr_abs count as 0 (a 1x1 block
+// directly).
+Eigen::MatrixXd pseudoInverse(const Eigen::MatrixXd& S, double thr_abs) {
+  if (S.rows() == 1) return Eigen::MatrixXd::Constant(1, 1, S(0, 0) > thr_abs ? 1.0 / S(0, 0) : 0.0);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(S);
+  const Eigen::VectorXd inv = (es.eigenvalues().array() > thr_abs).select(es.eigenvalues().array().inverse(), 0);
+  return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+}
+
 }  // namespace
 
 MarginalPrior marginalize(const std::vector<MarginalFactor>& factors,
@@ -82,9 +91,6 @@ MarginalPrior marginalize(const std::vector<MarginalFactor>& factors,
   m_a = m;
   for (double* b : order_b) column[b] = m, m += sizeOf(b);
   for (double* b : order_kept) column[b] = m + n, n += sizeOf(b);
-  std::vector<std::vector<const double*>> neighbours;
-  for (const double* b : order_b) neighbours.push_back(mates[b]);
-  for (auto& nb : neighbours) std::sort(nb.begin(), nb.end(), [&](const double* x, const double* y) { return column.at(x) < column.at(y); });
 
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(m + n, m + n);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(m + n);
@@ -155,23 +161,15 @@ MarginalPrior marginalize(const std::vector<MarginalFactor>& factors,
   std::vector<Eigen::Index> keep_cols;  // R = A ∪ kept, in column order
   for (int i = 0; i < m_a; ++i) keep_cols.push_back(i);
   for (int i = 0; i < n; ++i) keep_cols.push_back(m + i);
-  for (std::size_t bi = 0; bi < order_b.size(); ++bi) {
-    const double* b = order_b[bi];
+  for (const double* b : order_b) {
     const int cb = column.at(b), sb = sizeOf(b);
-    std::vector<Eigen::Index> idx;
-    for (const double* nb : neighbours[bi]) {
+    std::vector<Eigen::Index> idx;  // the columns of the blocks b shares a factor with (none in stage B)
+    for (const double* nb : mates.at(b)) {
       const int c = column.at(nb);
       for (int i = 0; i < sizeOf(nb); ++i) idx.push_back(c + i);
     }
-    const Eigen::MatrixXd Hbb = 0.5 * (H.block(cb, cb, sb, sb) + H.block(cb, cb, sb, sb).transpose());
-    Eigen::MatrixXd Hbb_inv;
-    if (sb == 1) {
-      Hbb_inv = Eigen::MatrixXd::Constant(1, 1, Hbb(0, 0) > thr_abs ? 1.0 / Hbb(0, 0) : 0.0);
-    } else {
-      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hbb);
-      const Eigen::VectorXd inv = (es.eigenvalues().array() > thr_abs).select(es.eigenvalues().array().inverse(), 0);
-      Hbb_inv = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
-    }
+    const Eigen::MatrixXd Hbb_inv =
+        pseudoInverse(0.5 * (H.block(cb, cb, sb, sb) + H.block(cb, cb, sb, sb).transpose()), thr_abs);
     const Eigen::MatrixXd Hrb = H(idx, Eigen::seqN(cb, sb));
     const Eigen::MatrixXd K = Hrb * Hbb_inv;
     H(idx, idx) -= K * Hrb.transpose();
@@ -182,11 +180,8 @@ MarginalPrior marginalize(const std::vector<MarginalFactor>& factors,
   Eigen::MatrixXd Hs;
   Eigen::VectorXd gs;
   if (m_a > 0) {
-    const Eigen::MatrixXd Hmm = 0.5 * (Hr.topLeftCorner(m_a, m_a) + Hr.topLeftCorner(m_a, m_a).transpose());
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hmm);
-    const Eigen::VectorXd inv =
-        (es.eigenvalues().array() > thr_abs).select(es.eigenvalues().array().inverse(), 0);
-    const Eigen::MatrixXd Hmm_inv = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+    const Eigen::MatrixXd Hmm_inv =
+        pseudoInverse(0.5 * (Hr.topLeftCorner(m_a, m_a) + Hr.topLeftCorner(m_a, m_a).transpose()), thr_abs);
     const Eigen::MatrixXd Hnm = Hr.block(m_a, 0, n, m_a);
     Hs = Hr.bottomRightCorner(n, n) - Hnm * Hmm_inv * Hnm.transpose();
     gs = gr.tail(n) - Hnm * Hmm_inv * gr.head(m_a);
