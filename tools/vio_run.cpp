@@ -4,12 +4,14 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,47 +64,64 @@ bool isBagFile(const std::string& path) {
   return fs::path(path).extension() == ".bag" && !fs::is_directory(path, ec);
 }
 
-// An LF-VIO / VINS config's topic key (image_topic, imu_topic); empty when the file has none or is
-// another format.
-std::string configTopic(const std::string& calib, const char* key) {
-  if (calib.empty() || io::detectFormat(calib) != io::CalibrationFormat::kCamodocalYaml) return "";
-  cv::FileStorage fsr(calib, cv::FileStorage::READ);
-  const cv::FileNode n = fsr[key];
-  return n.isString() ? std::string(n) : std::string();
-}
+// What a bag run takes from the calibration file beside the calibration itself: an LF-VIO / VINS
+// config's image_topic, imu_topic and IMU noise keys (acc_n gyr_n acc_w gyr_w, VINS's per-sample
+// convention), a Kalibr camchain's cam0.rostopic. Empty / absent for what the file does not hold.
+struct CalibExtras {
+  std::string image_topic, imu_topic;
+  std::optional<std::array<double, 4>> vins_noise;  ///< acc_n, gyr_n, acc_w, gyr_w
+};
 
-// A Kalibr camchain's cam0.rostopic; empty otherwise.
-std::string kalibrImageTopic(const std::string& calib) {
-  if (calib.empty() || io::detectFormat(calib) != io::CalibrationFormat::kKalibrYaml) return "";
-  const YAML::Node n = YAML::LoadFile(calib)["cam0"]["rostopic"];
-  return n && n.IsScalar() ? n.as<std::string>() : std::string();
+CalibExtras readCalibExtras(const std::string& calib) {
+  CalibExtras x;
+  const io::CalibrationFormat format = io::detectFormat(calib);
+  if (format == io::CalibrationFormat::kKalibrYaml) {
+    const YAML::Node n = YAML::LoadFile(calib)["cam0"]["rostopic"];
+    if (n && n.IsScalar()) x.image_topic = n.as<std::string>();
+  } else if (format == io::CalibrationFormat::kCamodocalYaml) {
+    cv::FileStorage fsr(calib, cv::FileStorage::READ);
+    auto text = [&](const char* key) {
+      const cv::FileNode n = fsr[key];
+      return n.isString() ? std::string(n) : std::string();
+    };
+    x.image_topic = text("image_topic");
+    x.imu_topic = text("imu_topic");
+    std::array<double, 4> v;
+    const char* keys[] = {"acc_n", "gyr_n", "acc_w", "gyr_w"};
+    bool all = true;
+    for (int i = 0; i < 4; ++i) {
+      const cv::FileNode n = fsr[keys[i]];
+      all = all && (n.isReal() || n.isInt());
+      if (all) v[std::size_t(i)] = double(n);
+    }
+    if (all) x.vins_noise = v;
+  }
+  return x;
 }
 
 // The topic to read: the option, else the calibration file's, else the bag's only topic of that type.
-std::string chooseTopic(const std::string& bag, const std::string& option, const std::string& from_config,
-                        const char* type, const char* flag) {
+std::string chooseTopic(const std::string& bag, const std::string& option, const std::string& from_calib,
+                        const char* type, const char* flag, const char* calib_key) {
   if (!option.empty()) return option;
-  if (!from_config.empty()) return from_config;
+  if (!from_calib.empty()) return from_calib;
   const std::vector<std::string> t = rosbag_io::topicsOfType(bag, type);
   if (t.size() == 1) return t.front();
   std::string list;
   for (const std::string& x : t) list += (list.empty() ? "" : ", ") + x;
   throw InputError(bag + ": " + (t.empty() ? std::string("no ") + type + " topic" : std::string("several ") + type + " topics (" + list + ")") +
-                   "; name one with " + flag + " or the calibration file's " +
-                   (std::string(flag) == "--image-topic" ? "image_topic" : "imu_topic"));
+                   "; name one with " + flag + " or the calibration file's " + calib_key);
 }
 
 // A ROS bag as a sequence: the calibration (with T_body_cam and td) from --calib, the IMU and the
 // image stamps from the bag; the images are read from it frame by frame (image_source).
-std::unique_ptr<rosbag_io::SequenceBagReader> openSequenceBag(const VioCliOptions& o, io::EurocSequence* seq) {
-  if (o.calib.empty())
-    throw InputError(o.seq + ": a bag needs --calib FILE (LF-VIO / VINS config, camodocal yaml, Kalibr camchain or OCamCalib)");
+std::unique_ptr<rosbag_io::SequenceBagReader> openSequenceBag(const VioCliOptions& o, const CalibExtras& extras,
+                                                              io::EurocSequence* seq) {
   *seq = io::readCalibrationAsSequence(o.calib);
   seq->root = o.seq;
-  std::string image_from_config = configTopic(o.calib, "image_topic");
-  if (image_from_config.empty()) image_from_config = kalibrImageTopic(o.calib);
-  const std::string image_topic = chooseTopic(o.seq, o.image_topic, image_from_config, "sensor_msgs/Image", "--image-topic");
-  const std::string imu_topic = chooseTopic(o.seq, o.imu_topic, configTopic(o.calib, "imu_topic"), "sensor_msgs/Imu", "--imu-topic");
+  const std::string image_topic =
+      chooseTopic(o.seq, o.image_topic, extras.image_topic, "sensor_msgs/Image", "--image-topic", "image_topic");
+  const std::string imu_topic =
+      chooseTopic(o.seq, o.imu_topic, extras.imu_topic, "sensor_msgs/Imu", "--imu-topic", "imu_topic");
   auto bag = std::make_unique<rosbag_io::SequenceBagReader>(o.seq, image_topic, imu_topic);
   seq->imu.reserve(bag->imu().size());
   for (const rosbag_io::ImuSample& s : bag->imu()) seq->imu.push_back({s.t_ns, s.gyro_radps, s.accel_mps2});
@@ -114,19 +133,12 @@ std::unique_ptr<rosbag_io::SequenceBagReader> openSequenceBag(const VioCliOption
   return bag;
 }
 
-// The IMU noise of an LF-VIO / VINS config (acc_n gyr_n acc_w gyr_w, VINS's per-sample convention),
-// converted to densities at the IMU's rate (the bag's mean sample rate), when it has all four keys.
-bool readVinsNoise(const std::string& calib, const std::vector<io::ImuSample>& imu, vio::ImuNoise* noise,
-                   std::string* source) {
-  if (calib.empty() || imu.size() < 2 || io::detectFormat(calib) != io::CalibrationFormat::kCamodocalYaml) return false;
-  cv::FileStorage fsr(calib, cv::FileStorage::READ);
-  double v[4];
-  const char* keys[] = {"acc_n", "gyr_n", "acc_w", "gyr_w"};
-  for (int i = 0; i < 4; ++i) {
-    const cv::FileNode n = fsr[keys[i]];
-    if (!n.isReal() && !n.isInt()) return false;
-    v[i] = double(n);
-  }
+// The IMU noise of an LF-VIO / VINS config, converted to densities at the IMU's rate (the bag's
+// mean sample rate), when the config has all four keys.
+bool readVinsNoise(const std::string& calib, const CalibExtras& extras, const std::vector<io::ImuSample>& imu,
+                   vio::ImuNoise* noise, std::string* source) {
+  if (!extras.vins_noise || imu.size() < 2) return false;
+  const std::array<double, 4>& v = *extras.vins_noise;
   const double rate_hz = double(imu.size() - 1) / (1e-9 * double(imu.back().t_ns - imu.front().t_ns));
   imu::ImuNoiseOptions c;
   try {
@@ -287,8 +299,11 @@ void runVioCommand(const VioCliOptions& o) {
   std::unique_ptr<rosbag_io::SequenceBagReader> bag;
   io::EurocSequence seq;
   if (isBagFile(o.seq)) {
-    bag = openSequenceBag(o, &seq);
-    if (cfg.noise_from_sequence) readVinsNoise(o.calib, seq.imu, &cfg.estimator.imu_noise, &noise_source);
+    if (o.calib.empty())
+      throw InputError(o.seq + ": a bag needs --calib FILE (LF-VIO / VINS config, camodocal yaml, Kalibr camchain or OCamCalib)");
+    const CalibExtras extras = readCalibExtras(o.calib);
+    bag = openSequenceBag(o, extras, &seq);
+    if (cfg.noise_from_sequence) readVinsNoise(o.calib, extras, seq.imu, &cfg.estimator.imu_noise, &noise_source);
   } else {
     if (!o.image_topic.empty() || !o.imu_topic.empty())
       throw InputError(o.seq + ": --image-topic and --imu-topic are for ROS bags (SEQ.bag), not folders");
