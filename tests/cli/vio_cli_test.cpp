@@ -28,10 +28,12 @@ trajectory: {type: palvio_motion, duration_s: 2.0, seed: 5}
 camera: {rate_hz: 20, spp: 1}
 )";
 
-fs::path sequenceDir() {
-  return palsim::testing::cachedSequence("vio_cli_test_v1", [](const fs::path& out) {
+// The sequence of `config` (PALSIM_SOURCE standing for the source tree), made once by `palsim
+// generate` and cached as `name` (which must change whenever the config does).
+fs::path generatedSequence(const char* name, const char* config) {
+  return palsim::testing::cachedSequence(name, [config](const fs::path& out) {
     const fs::path cfg = out.string() + ".yaml";
-    std::string text = kConfig;
+    std::string text = config;
     text.replace(text.find("PALSIM_SOURCE"), 13, PALSIM_SOURCE_DIR);
     std::ofstream(cfg) << text;
     const auto r = runPalsim("generate " + cfg.string() + " --out " + out.string() + " -q");
@@ -39,6 +41,8 @@ fs::path sequenceDir() {
     ASSERT_EQ(r.exit_code, 0) << r.out;
   });
 }
+
+fs::path sequenceDir() { return generatedSequence("vio_cli_test_v1", kConfig); }
 
 // "k=v k=v ..." -> map.
 std::map<std::string, double> parseLine(const std::string& line) {
@@ -117,17 +121,7 @@ camera: {rate_hz: 20, spp: 1, write_depth: false}
 bag: {enabled: true}
 )";
 
-fs::path runSequenceDir() {
-  return palsim::testing::cachedSequence("vio_run_cli_test_v2", [](const fs::path& out) {
-    const fs::path cfg = out.string() + ".yaml";
-    std::string text = kRunConfig;
-    text.replace(text.find("PALSIM_SOURCE"), 13, PALSIM_SOURCE_DIR);
-    std::ofstream(cfg) << text;
-    const auto r = runPalsim("generate " + cfg.string() + " --out " + out.string() + " -q");
-    fs::remove(cfg);
-    ASSERT_EQ(r.exit_code, 0) << r.out;
-  });
-}
+fs::path runSequenceDir() { return generatedSequence("vio_run_cli_test_v2", kRunConfig); }
 
 std::size_t dataLines(const fs::path& p) {
   std::ifstream in(p);
