@@ -215,6 +215,7 @@ void visit(VioConfig& c, V& v) {
 
   v.section("online", "Online calibration (parameter blocks in place; estimation not implemented yet).");
   v("estimate_td", e.estimate_td, "estimate the camera-IMU time offset");
+  v("max_td_change_s", e.max_td_change_s, "the estimate stays within this of the calibration's td [s]");
   v("estimate_extrinsic", e.estimate_extrinsic, "estimate T_body_cam");
   v.end();
 }

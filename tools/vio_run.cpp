@@ -45,6 +45,7 @@ struct VioCliOptions {
   std::string image_topic, imu_topic;
   std::string band;
   std::string frames;
+  std::optional<double> td;
   std::string out = "palsim_vio/est.tum";
   std::string report;
   int threads = -1;
@@ -312,6 +313,12 @@ void runVioCommand(const VioCliOptions& o) {
       readSensorNoise((fs::path(o.seq) / "mav0/imu0/sensor.yaml").string(), &cfg.estimator.imu_noise, &noise_source);
   }
   if (!seq.calibration) throw InputError(o.seq + ": no calibration (SEQ/calib/ or --calib FILE)");
+  if (o.td) {
+    if (!std::isfinite(*o.td) || std::abs(*o.td) > 1)
+      throw InputError("--td: expected a time offset in [-1, 1] s, got " + std::to_string(*o.td));
+    seq.td_s = *o.td;
+    seq.td_source = "--td";
+  }
   if (seq.imu.empty()) throw InputError(o.seq + (bag ? ": no IMU messages" : ": no IMU (mav0/imu0/data.csv)"));
   try {
     cfg.estimator.validate();
@@ -443,6 +450,8 @@ void addVioRun(CLI::App& app, CLI::App* vio) {
                   "Bag: sensor_msgs/Imu topic (default: the calibration file's imu_topic, else the bag's only one)");
   vio->add_option("--band", o->band, "Valid band MIN:MAX in degrees from the optical axis (default: the calibration's)");
   vio->add_option("--frames", o->frames, "Frames A:B of the image list (B exclusive)");
+  vio->add_option("--td", o->td,
+                  "Camera-IMU time offset to start from [s] (t_imu = t_image + td) instead of the calibration's");
   vio->add_option("--out,-o", o->out, "Trajectory (TUM, T_world_body on the IMU clock); frames.csv, init.csv and vio.yaml go beside it")
       ->capture_default_str();
   vio->add_option("--report", o->report, "Write the ground-truth report into this folder");

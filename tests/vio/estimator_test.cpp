@@ -49,9 +49,8 @@ class EstimatorOnSequence : public ::testing::Test {
     gt_ = trajectories::readTumFile((seq / "groundtruth.tum").string());
   }
 
-  static VioRun run(const io::EurocSequence& seq) {
+  static VioRun run(const io::EurocSequence& seq, const vio::SequenceVioOptions& o = {}) {
     VioRun r;
-    vio::SequenceVioOptions o;
     r.result = vio::runVio(seq, o);
     trajectories::PoseList est;
     for (const vio::FrameResult& f : r.result.frames) {
@@ -223,6 +222,39 @@ TEST_F(EstimatorOnSequence, HoldsUpUnderHardConditions) {
       }
       EXPECT_GT(reinit, failed);
     }
+  }
+}
+
+// Online time offset (truth: the sequence's -8 ms; PALVIO's camera lags its IMU about that much).
+// Started at 0 and at +20 ms, the estimate must be within 1 ms of the truth from 5 s after the
+// first image on (about 3.7 s after the initialization; measured: within 0.5 ms from 1 s after
+// it), and the trajectory within the nominal bounds. Held fixed at the wrong start, the same runs
+// are 8 and 28 ms off: the check fails when the estimation does nothing.
+TEST_F(EstimatorOnSequence, EstimatesTheTimeOffsetOnline) {
+  const double truth = seq_.td_s;
+  ASSERT_NEAR(truth, -0.008, 1e-12);
+  for (const double start : {0.0, 0.020}) {
+    SCOPED_TRACE("td starts at " + std::to_string(start));
+    std::printf("  td starts at %+.1f ms:\n", start * 1e3);
+    io::EurocSequence s = seq_;
+    s.td_s = start;
+    vio::SequenceVioOptions o;
+    o.estimator.estimate_td = true;
+    const VioRun r = run(s, o);
+    EXPECT_TRUE(withinBounds(r));
+    const std::int64_t t_check = seq_.images.front().t_ns + 5'000'000'000;
+    double worst = 0, last = NAN;
+    int checked = 0;
+    for (const vio::FrameResult& f : r.result.frames) {
+      if (!f.has_state || f.t_ns < t_check) continue;
+      worst = std::max(worst, std::abs(f.td_s - truth));
+      last = f.td_s;
+      ++checked;
+    }
+    std::printf("    td at the end %.3f ms; worst error from 5 s on %.3f ms over %d frames\n", last * 1e3, worst * 1e3,
+                checked);
+    EXPECT_GT(checked, 150);
+    EXPECT_LE(worst, 0.001);
   }
 }
 

@@ -71,7 +71,8 @@ void EstimatorOptions::validate() const {
   check(max_acc_bias > 0 && max_gyro_bias > 0 && max_speed > 0 && max_jump_m > 0 && max_jump_deg > 0,
         "max_acc_bias/max_gyro_bias/max_speed/max_jump_m/max_jump_deg", "positive bounds");
   check(min_landmarks >= 0, "min_landmarks", ">= 0");
-  check(!estimate_td, "estimate_td", "false (online time-offset estimation is not implemented yet)");
+  check(std::isfinite(max_td_change_s) && max_td_change_s > 0 && max_td_change_s <= 1, "max_td_change_s",
+        "in (0, 1] [s]");
   check(!estimate_extrinsic, "estimate_extrinsic", "false (online extrinsic estimation is not implemented yet)");
 }
 
@@ -135,14 +136,20 @@ FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
   const std::int64_t t_ns = tf.t_ns;
   FrameResult out;
   out.t_ns = t_ns;
-  out.t_imu_ns = t_ns + std::llround(td0_ * 1e9);
+  // A frame's state lives at t_ns + the time offset estimated when it came (as VINS-Mono): its
+  // observations are then moved along their bearing rate by (td - td0) only, a few ms at most.
+  const double frame_td0 = options_.estimate_td ? td_[0] : td0_;
+  out.t_imu_ns = t_ns + std::llround(frame_td0 * 1e9);
   out.td_s = td_[0];
   out.timing.frontend_ms = frontend_ms;
+  const std::int64_t prev_image_t_ns = prev_image_t_ns_;
+  prev_image_t_ns_ = t_ns;
 
   auto frame = std::make_unique<Frame>();
   frame->id = next_frame_id_++;
   frame->t_ns = t_ns;
   frame->t_imu_ns = out.t_imu_ns;
+  frame->td0 = frame_td0;
   const Eigen::Vector3d g_w(0, 0, -options_.g_norm);
   if (!window_.empty()) {
     const Frame& prev = *window_.back();
@@ -178,13 +185,28 @@ FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
       }
     }
   }
+  // The bearing rate of an observation (for the time offset): the front end gives the backward
+  // difference over the last frame interval; when the next image tracks the feature again, the
+  // previous window frame's observation gets the central difference over both intervals (second-
+  // order accurate), or, for a feature new in it, the forward difference (it had none).
+  const Frame* prev_frame = window_.empty() ? nullptr : window_.back().get();
+  const bool consecutive = prev_frame && prev_frame->t_ns == prev_image_t_ns;
+  const double dt_img_s = 1e-9 * double(t_ns - prev_image_t_ns);
   window_.push_back(std::move(frame));
   const Frame& cur = *window_.back();
   for (const Feature& f : tf.features) {
     ++out.features;
     out.features_neg += f.bearing.z() < 0;
     if (ignored_.count(f.id)) continue;
-    landmarks_[f.id].obs.push_back({cur.id, f.bearing, f.bearing_velocity});
+    Landmark& lm = landmarks_[f.id];
+    const bool tracked = f.age >= 2 && prev_image_t_ns >= 0;
+    if (tracked && consecutive && !lm.obs.empty() && lm.obs.back().frame_id == prev_frame->id) {
+      Observation& last = lm.obs.back();
+      last.fdot = last.dt > 0 ? (last.fdot * last.dt + f.bearing_velocity * dt_img_s) / (last.dt + dt_img_s)
+                              : Eigen::Vector3d(f.bearing_velocity);
+      last.dt = last.dt + dt_img_s;
+    }
+    lm.obs.push_back({cur.id, f.bearing, f.bearing_velocity, cur.td0, tracked ? dt_img_s : 0.0});
   }
 
   const FrameResult prev_out = last_good_;
@@ -387,7 +409,12 @@ void Estimator::optimize(int max_iterations) {
   problem.AddParameterBlock(ex_, 7, pose_manifold_.get());
   problem.AddParameterBlock(td_, 1);
   problem.SetParameterBlockConstant(ex_);
-  problem.SetParameterBlockConstant(td_);
+  if (!options_.estimate_td) {
+    problem.SetParameterBlockConstant(td_);
+  } else {
+    problem.SetParameterLowerBound(td_, 0, td0_ - options_.max_td_change_s);
+    problem.SetParameterUpperBound(td_, 0, td0_ + options_.max_td_change_s);
+  }
   if (!prior_->prior.empty())
     problem.AddResidualBlock(new PriorFactor(prior_->prior), nullptr, prior_->prior.blocks);
   const Eigen::Vector3d g_w(0, 0, -options_.g_norm);
@@ -405,7 +432,7 @@ void Estimator::optimize(int max_iterations) {
     for (std::size_t j = 1; j < lm.obs.size(); ++j) {
       Frame* fj = frameById(lm.obs[j].frame_id);
       problem.AddResidualBlock(
-          BearingResidual::create(oa.f, lm.obs[j].f, oa.fdot, lm.obs[j].fdot, td0_, td0_, sigma),
+          BearingResidual::create(oa.f, lm.obs[j].f, oa.fdot, lm.obs[j].fdot, oa.td0, lm.obs[j].td0, sigma),
           const_cast<ceres::CauchyLoss*>(&loss), anchor->pose, fj->pose, ex_, &lm.inv_depth, td_);
     }
   }
@@ -585,7 +612,8 @@ void Estimator::marginalizeOldest() {
       const Observation& oa = lm.obs.front();
       for (std::size_t j = 1; j < lm.obs.size(); ++j) {
         Frame* fj = frameById(lm.obs[j].frame_id);
-        costs.emplace_back(BearingResidual::create(oa.f, lm.obs[j].f, oa.fdot, lm.obs[j].fdot, td0_, td0_, sigma));
+        costs.emplace_back(
+            BearingResidual::create(oa.f, lm.obs[j].f, oa.fdot, lm.obs[j].fdot, oa.td0, lm.obs[j].td0, sigma));
         losses.push_back(std::make_unique<ceres::CauchyLoss>(options_.loss_scale_sigma));
         factors.push_back({costs.back().get(), losses.back().get(), {f0.pose, fj->pose, ex_, &lm.inv_depth, td_}, {0, 3}});
       }

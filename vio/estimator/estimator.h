@@ -84,8 +84,11 @@ struct EstimatorOptions {
   double max_jump_m = 1.0;      ///< position change of the newest frame in one frame [m]
   double max_jump_deg = 30;     ///< orientation change beyond the IMU's prediction in one frame [deg]
   int min_landmarks = 10;       ///< landmarks with depth in the window
-  // Parameter blocks in place, held constant (online estimation comes with the real-data issue).
+  /// Online time offset: td is a state of the window, each observation moved along its bearing
+  /// rate to the state's time (visual_factor.h); it may move at most max_td_change_s from the td
+  /// given (a bound of the solve; callers feed IMU samples this far ahead of t_image + td).
   bool estimate_td = false;
+  double max_td_change_s = 0.05;
   bool estimate_extrinsic = false;
 
   /// Throws std::invalid_argument naming the field and what was expected.
@@ -161,7 +164,9 @@ class Estimator {
  private:
   struct Observation {
     std::int64_t frame_id;
-    Eigen::Vector3d f, fdot;
+    Eigen::Vector3d f, fdot;  ///< bearing, its rate [1/s] (see addTracked)
+    double td0 = 0;           ///< the time offset the frame's state time was set with [s]
+    double dt = 0;            ///< span of the difference fdot is [s]; 0 = none yet (a new feature)
   };
   struct Landmark {
     std::vector<Observation> obs;  ///< in window-frame order; obs.front() is the anchor
@@ -170,6 +175,7 @@ class Estimator {
   };
   struct Frame {
     std::int64_t id = 0, t_ns = 0, t_imu_ns = 0;
+    double td0 = 0;  ///< t_imu_ns = t_ns + td0: the time-offset estimate when the frame came
     double pose[7] = {0, 0, 0, 0, 0, 0, 1};
     double sb[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     std::shared_ptr<Preintegration> imu;  ///< from the previous window frame; null for the first
@@ -198,7 +204,8 @@ class Estimator {
   Tracker tracker_;
   double ex_[7];  ///< T_body_cam block: p_body_cam, q_body_cam (x, y, z, w)
   double td_[1];
-  double td0_;
+  double td0_;  ///< the time offset given (the tracker's gyro prediction keeps using it)
+  std::int64_t prev_image_t_ns_ = -1;  ///< the previous addTracked frame's stamp
   std::vector<ImuSample> imu_;
   std::deque<std::unique_ptr<Frame>> window_;
   std::map<std::int64_t, Landmark> landmarks_;

@@ -44,7 +44,10 @@ SequenceVioResult runVio(const io::EurocSequence& seq, const SequenceVioOptions&
 
   // Before image k: every IMU sample up to its t_imu and the first one after it (to interpolate at
   // t_imu), i.e. samples [0, imu_end[k]).
-  const std::int64_t td_ns = std::llround(seq.td_s * 1e9);
+  // With the time offset estimated, a frame's t_imu moves with the estimate: look as far ahead as
+  // the estimate may move.
+  const double lookahead_s = options.estimator.estimate_td ? options.estimator.max_td_change_s : 0.0;
+  const std::int64_t td_ns = std::llround((seq.td_s + lookahead_s) * 1e9);
   std::vector<std::size_t> imu_end(std::size_t(end - first));
   {
     std::size_t next = 0;
