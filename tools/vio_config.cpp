@@ -192,6 +192,7 @@ void visit(VioConfig& c, V& v) {
   vio::EstimatorOptions& e = c.estimator;
   v.section("window", "Sliding window (vio/backend, vio/estimator).");
   v("window_size", e.window_size, "keyframes in the window (plus the newest frame)");
+  v("backend_rate_hz", e.backend_rate_hz, "at most this many frames a second to the back end, VINS's freq rule (0 = all)");
   v("keyframe_parallax_deg", e.keyframe_parallax_deg, "rotation-compensated mean parallax that makes a keyframe [deg]");
   v("keyframe_min_common", e.keyframe_min_common, "fewer common features also make a keyframe");
   v("init_keyframe_spacing_s", e.init_keyframe_spacing_s, "before initialization keyframes are also this far apart in time [s]");
@@ -213,10 +214,16 @@ void visit(VioConfig& c, V& v) {
   v("max_jump_deg", e.max_jump_deg, "orientation change beyond the IMU's prediction in one frame [deg]");
   v("min_landmarks", e.min_landmarks, "landmarks with a depth in the window");
 
-  v.section("online", "Online calibration (parameter blocks in place; estimation not implemented yet).");
-  v("estimate_td", e.estimate_td, "estimate the camera-IMU time offset");
+  v.section("online",
+            "Online calibration (an LF-VIO / VINS config given as --calib sets these from its estimate_td and\n"
+            "# estimate_extrinsic: 1 = estimate_extrinsic, 2 = calibrate_extrinsic_rotation).");
+  v("estimate_td", e.estimate_td, "estimate the camera-IMU time offset (td a state of the window)");
   v("max_td_change_s", e.max_td_change_s, "the estimate stays within this of the calibration's td [s]");
-  v("estimate_extrinsic", e.estimate_extrinsic, "estimate T_body_cam");
+  v("estimate_extrinsic", e.estimate_extrinsic, "refine T_body_cam (rotation and translation) in the window");
+  v("calibrate_extrinsic_rotation", e.calibrate_extrinsic_rotation,
+    "no extrinsic given: R_body_cam from paired rotations before initializing, then refined");
+  v("extrinsic_rotation_min_excitation", e.extrinsic_rotation_min_excitation,
+    "initialize once the paired-rotation system's second-smallest singular value reaches this");
   v.end();
 }
 

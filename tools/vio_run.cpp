@@ -27,6 +27,7 @@
 #include "tools/cli_parse.h"
 #include "tools/progress.h"
 #include "tools/vio_config.h"
+#include "tools/vins_config.h"
 #include "trajectories/metrics.h"
 #include "trajectories/trajectory_io.h"
 #include "vio/estimator/sequence_vio.h"
@@ -200,7 +201,8 @@ std::string fmt(double x) {
 std::string framesCsv(const std::vector<vio::FrameResult>& frames) {
   std::string s =
       "#t_ns,t_imu_ns,status,keyframe,features,features_neg,landmarks,ms_frontend,ms_backend,ms_total,vx,vy,vz,"
-      "ba_x,ba_y,ba_z,bg_x,bg_y,bg_z,td_s,ms_init,ms_solve,ms_marginalize,message\n";
+      "ba_x,ba_y,ba_z,bg_x,bg_y,bg_z,td_s,"
+      "ex_px,ex_py,ex_pz,ex_qx,ex_qy,ex_qz,ex_qw,ms_init,ms_solve,ms_marginalize,message\n";
   for (const vio::FrameResult& f : frames) {
     s += std::to_string(f.t_ns) + ',' + std::to_string(f.t_imu_ns) + ',' + vio::toString(f.status) + ',' +
          (f.keyframe ? "1" : "0") + ',' + std::to_string(f.features) + ',' + std::to_string(f.features_neg) + ',' +
@@ -213,6 +215,9 @@ std::string framesCsv(const std::vector<vio::FrameResult>& frames) {
     vec(f.b_a);
     vec(f.b_g);
     s += ',' + (f.has_state ? fmt(f.td_s) : std::string("nan"));
+    vec(f.p_body_cam);
+    for (const double q : {f.q_body_cam.x(), f.q_body_cam.y(), f.q_body_cam.z(), f.q_body_cam.w()})
+      s += ',' + (f.has_state ? fmt(q) : std::string("nan"));
     s += ',' + fmt(f.timing.init_ms) + ',' + fmt(f.timing.solve_ms) + ',' + fmt(f.timing.marginalize_ms) + ',';
     std::string m = f.message.empty() ? "-" : f.message;  // "-": nothing to say (an empty last field reads as absent)
     std::replace(m.begin(), m.end(), ',', ';');
@@ -320,6 +325,19 @@ void runVioCommand(const VioCliOptions& o) {
     seq.td_source = "--td";
   }
   if (seq.imu.empty()) throw InputError(o.seq + (bag ? ": no IMU messages" : ": no IMU (mav0/imu0/data.csv)"));
+  if (!o.calib.empty() && isVinsConfig(o.calib)) {
+    // An LF-VIO / VINS config's tuning keys set the matching options (--config's own keys win).
+    const VinsConfigReport r =
+        applyVinsConfig(o.calib, seq.calibration->camera, vioConfigKeys(o.config), bool(bag), &cfg);
+    auto list = [](const std::vector<std::string>& v) {
+      std::string s;
+      for (const std::string& x : v) s += (s.empty() ? "" : ", ") + x;
+      return s;
+    };
+    if (!r.applied.empty()) std::printf("%s: applied %s\n", o.calib.c_str(), list(r.applied).c_str());
+    if (!r.overridden.empty()) std::printf("%s: overridden %s\n", o.calib.c_str(), list(r.overridden).c_str());
+    if (!r.ignored.empty()) std::printf("%s: ignored (not used by palsim's VIO) %s\n", o.calib.c_str(), list(r.ignored).c_str());
+  }
   try {
     cfg.estimator.validate();
   } catch (const std::invalid_argument& e) {

@@ -110,6 +110,8 @@ imu:
 window:
   # keyframes in the window (plus the newest frame)
   window_size: 10
+  # at most this many frames a second to the back end, VINS's freq rule (0 = all)
+  backend_rate_hz: 0.0
   # rotation-compensated mean parallax that makes a keyframe [deg]
   keyframe_parallax_deg: 1.0
   # fewer common features also make a keyframe
@@ -150,9 +152,16 @@ failure:
   # landmarks with a depth in the window
   min_landmarks: 10
 
-# Online calibration (parameter blocks in place; estimation not implemented yet).
+# Online calibration (an LF-VIO / VINS config given as --calib sets these from its estimate_td and
+# estimate_extrinsic: 1 = estimate_extrinsic, 2 = calibrate_extrinsic_rotation).
 online:
-  # estimate the camera-IMU time offset
+  # estimate the camera-IMU time offset (td a state of the window)
   estimate_td: false
-  # estimate T_body_cam
+  # the estimate stays within this of the calibration's td [s]
+  max_td_change_s: 0.05
+  # refine T_body_cam (rotation and translation) in the window
   estimate_extrinsic: false
+  # no extrinsic given: R_body_cam from paired rotations before initializing, then refined
+  calibrate_extrinsic_rotation: false
+  # initialize once the paired-rotation system's second-smallest singular value reaches this
+  extrinsic_rotation_min_excitation: 0.25

@@ -7,6 +7,9 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
+#include <tuple>
+#include <vector>
 #include <sstream>
 #include <string>
 
@@ -194,24 +197,35 @@ TEST(VioRunCli, BagAndFolderGiveTheSameTrajectory) {
   std::ofstream(out / "noise.yaml") << "imu:\n  noise_from_sequence: false\n  acc_n: 0.002\n  gyr_n: 0.00017\n"
                                        "  acc_w: 0.003\n  gyr_w: 2.0e-5\n";
   const std::string cfg = " --config " + (out / "noise.yaml").string();
-  const auto folder = runPalsim("vio " + seq.string() + cfg + " --out " + (out / "folder" / "est.tum").string() + " -q");
+  const std::string lfvio = " --calib " + (seq / "calib" / "lfvio_config.yaml").string();
+  // The generated LF-VIO config, unchanged, for both: its tuning keys (max_cnt, min_dist, freq,
+  // equalize, keyframe_parallax, ...) apply to both runs alike.
+  const auto folder =
+      runPalsim("vio " + seq.string() + lfvio + cfg + " --out " + (out / "folder" / "est.tum").string() + " -q");
   ASSERT_EQ(folder.exit_code, 0) << folder.out;
-  const auto from_bag = runPalsim("vio " + bag.string() + " --calib " + (seq / "calib" / "lfvio_config.yaml").string() +
-                                  cfg + " --out " + (out / "bag" / "est.tum").string() + " -q");
+  const auto from_bag = runPalsim("vio " + bag.string() + lfvio + cfg + " --out " + (out / "bag" / "est.tum").string() + " -q");
   ASSERT_EQ(from_bag.exit_code, 0) << from_bag.out;
   EXPECT_NE(from_bag.out.find("/mindvision/mindvision/left/image_mono"), std::string::npos) << from_bag.out;
+  EXPECT_NE(from_bag.out.find("freq 10 -> window.backend_rate_hz 10"), std::string::npos) << from_bag.out;
+  EXPECT_NE(from_bag.out.find("ignored (not used by palsim's VIO) output_path"), std::string::npos) << from_bag.out;
   const std::string a = fileText(out / "folder" / "est.tum"), b = fileText(out / "bag" / "est.tum");
-  EXPECT_GT(dataLines(out / "bag" / "est.tum"), 15u);
+  EXPECT_GT(dataLines(out / "bag" / "est.tum"), 5u);
   EXPECT_EQ(a, b);
 
   // With the defaults the bag's noise comes from the config's acc_n .. gyr_w at the bag's IMU rate,
   // the folder's from sensor.yaml: the conversion lands on the same densities, and on the same bytes.
-  const auto defaults = runPalsim("vio " + bag.string() + " --calib " + (seq / "calib" / "lfvio_config.yaml").string() +
-                                  " --out " + (out / "bag_defaults" / "est.tum").string() + " -q");
+  // The shipped vio.yaml sets every option, so it overrides the LF-VIO config's tuning keys: the bag
+  // run is then the folder's default run.
+  const std::string shipped = " --config " + std::string(PALSIM_SOURCE_DIR) + "/config/vio/vio.yaml";
+  const auto defaults =
+      runPalsim("vio " + bag.string() + lfvio + shipped + " --out " + (out / "bag_defaults" / "est.tum").string() + " -q");
   ASSERT_EQ(defaults.exit_code, 0) << defaults.out;
   EXPECT_NE(defaults.out.find("VINS convention at 200.0 Hz"), std::string::npos) << defaults.out;
+  EXPECT_NE(defaults.out.find("max_cnt (frontend.max_features: --config's value kept)"), std::string::npos) << defaults.out;
+  EXPECT_EQ(defaults.out.find(": applied "), std::string::npos) << defaults.out;
   const auto folder_defaults = runPalsim("vio " + seq.string() + " --out " + (out / "folder_defaults" / "est.tum").string() + " -q");
   ASSERT_EQ(folder_defaults.exit_code, 0) << folder_defaults.out;
+  EXPECT_GT(dataLines(out / "folder_defaults" / "est.tum"), 15u);
   EXPECT_EQ(fileText(out / "bag_defaults" / "est.tum"), fileText(out / "folder_defaults" / "est.tum"));
 
   // Bad input: no calibration, a topic that is not there (the message lists those that are), topic
@@ -236,6 +250,58 @@ TEST(VioRunCli, BagAndFolderGiveTheSameTrajectory) {
       << wrong_size.out;
   EXPECT_FALSE(fs::exists(out / "x"));
   fs::remove_all(out);
+}
+
+// An LF-VIO config's estimator keys take effect (here: online td and extrinsic, a keyframe parallax
+// converted from LF-VIO's pixels), are written into the resolved vio.yaml, and a mistyped or out-of-
+// range one is an error naming the file and the key, with nothing written.
+TEST(VioRunCli, LfvioConfigKeysAreAppliedOrRejected) {
+  const fs::path seq = runSequenceDir();
+  const fs::path dir = palsim::testing::freshTempDir("palsim_vio_run", "lfvio_keys");
+  std::string text = fileText(seq / "calib" / "lfvio_config.yaml");
+  auto set = [](std::string t, const std::string& key, const std::string& value) {
+    const std::size_t a = t.find("\n" + key + ":");
+    EXPECT_NE(a, std::string::npos) << key;
+    const std::size_t e = t.find_first_of("#\n", a + key.size() + 2);
+    return t.substr(0, a + key.size() + 2) + " " + value + (t[e] == '#' ? "   " : "") + t.substr(e);
+  };
+  text = set(set(set(text, "estimate_td", "1"), "estimate_extrinsic", "1"), "keyframe_parallax", "16.0");
+  std::ofstream(dir / "online.yaml") << text;
+  const auto r = runPalsim("vio " + seq.string() + " --calib " + (dir / "online.yaml").string() + " --out " +
+                           (dir / "run" / "est.tum").string() + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("estimate_td 1 -> online.estimate_td true"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("estimate_extrinsic 1 -> online.estimate_extrinsic true"), std::string::npos) << r.out;
+  // 16 / 1600 rad = 0.01 rad.
+  EXPECT_NE(r.out.find("window.keyframe_parallax_deg 0.572958"), std::string::npos) << r.out;
+  const std::string resolved = fileText(dir / "run" / "vio.yaml");
+  EXPECT_NE(resolved.find("estimate_td: true"), std::string::npos);
+  EXPECT_NE(resolved.find("estimate_extrinsic: true"), std::string::npos);
+  // The estimates move: td and T_body_cam are states now (the rows after initialization differ).
+  std::ifstream frames(dir / "run" / "frames.csv");
+  std::set<std::string> td_values;
+  for (std::string line; std::getline(frames, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    ASSERT_GT(f.size(), 19u);
+    if (f[19] != "nan") td_values.insert(f[19]);
+  }
+  EXPECT_GT(td_values.size(), 3u);
+
+  for (const auto& [key, value, what] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"max_cnt", "many", "key 'max_cnt': expected a number, got 'many'"},
+           {"estimate_extrinsic", "3", "key 'estimate_extrinsic': expected 0 (fixed), 1 (refine) or 2 (no prior), got 3"},
+           {"min_dist", "-5", "key 'min_dist': expected a distance > 0 [px], got -5"}}) {
+    std::ofstream(dir / "bad.yaml") << set(fileText(seq / "calib" / "lfvio_config.yaml"), key, value);
+    const auto b = runPalsim("vio " + seq.string() + " --calib " + (dir / "bad.yaml").string() + " --out " +
+                             (dir / "bad" / "est.tum").string() + " -q");
+    EXPECT_NE(b.exit_code, 0) << key;
+    EXPECT_NE(b.out.find("bad.yaml: " + what), std::string::npos) << b.out;
+    EXPECT_FALSE(fs::exists(dir / "bad"));
+  }
+  fs::remove_all(dir);
 }
 
 // Bad input: a config with an unknown or mistyped key names file, line and key, and nothing is written.

@@ -32,6 +32,13 @@ trajectory: {type: palvio_motion, duration_s: 12, seed: 6, yaw_rate_peak_radps: 
 camera: {rate_hz: 30, spp: 1, write_depth: false}
 )";
 
+// A generated (cached) sequence and its ground truth.
+void loadSequence(const char* name, const char* config, io::EurocSequence* seq, trajectories::PoseList* gt) {
+  const fs::path dir = palsim::testing::cachedGeneratedSequence(name, config);
+  *seq = io::readEurocSequence(dir.string());
+  *gt = trajectories::readTumFile((dir / "groundtruth.tum").string());
+}
+
 struct VioRun {
   vio::SequenceVioResult result;
   trajectories::EvalResult eval;
@@ -43,11 +50,7 @@ struct VioRun {
 
 class EstimatorOnSequence : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    const fs::path seq = palsim::testing::cachedGeneratedSequence("estimator_test_v1", kConfig);
-    seq_ = io::readEurocSequence(seq.string());
-    gt_ = trajectories::readTumFile((seq / "groundtruth.tum").string());
-  }
+  static void SetUpTestSuite() { loadSequence("estimator_test_v1", kConfig, &seq_, &gt_); }
 
   static VioRun run(const io::EurocSequence& seq, const vio::SequenceVioOptions& o = {}) {
     VioRun r;
@@ -307,6 +310,90 @@ TEST_F(EstimatorOnSequence, RecoversFromACameraDropout) {
   EXPECT_LE(e_after.ate_m.rmse, kMaxAteM);
   // The dead-reckoned gap (about 1.5 s of IMU only) costs centimetres, not metres.
   EXPECT_LE(e_all.ate_m.rmse, 0.1);
+}
+
+}  // namespace
+
+namespace {
+
+// Online extrinsics on a well-excited profile (30 s, tilts up to 25 deg, yaw up to 1.5 rad/s):
+// started 2 deg and 3 cm off, T_body_cam must be within 0.1 deg and 5 mm of the truth by the end.
+const char* kExciteConfig = R"(name: extrinsic_test
+seed: 7
+scene: {room_texture_size: 1024}
+calibration: PALSIM_SOURCE/config/calib/pal_640x480_camodocal.yaml
+trajectory: {type: palvio_motion, duration_s: 30, seed: 8, yaw_rate_peak_radps: 1.5, max_tilt_deg: 25}
+camera: {rate_hz: 30, spp: 1, write_depth: false}
+)";
+
+class ExtrinsicOnSequence : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { loadSequence("extrinsic_test_v1", kExciteConfig, &seq_, &gt_); }
+  static io::EurocSequence seq_;
+  static trajectories::PoseList gt_;
+};
+io::EurocSequence ExtrinsicOnSequence::seq_;
+trajectories::PoseList ExtrinsicOnSequence::gt_;
+
+struct ExtrinsicTrace {
+  double rot_err_deg = NAN, trans_err_m = NAN;
+  int failures = 0;
+  double ate_m = NAN;
+};
+
+ExtrinsicTrace runExtrinsic(const io::EurocSequence& seq, const Eigen::Matrix4d& T_true,
+                            const trajectories::PoseList& gt, const vio::SequenceVioOptions& o) {
+  const vio::SequenceVioResult r = vio::runVio(seq, o);
+  const Eigen::Quaterniond q_true(Eigen::Matrix3d(T_true.topLeftCorner<3, 3>()));
+  const Eigen::Vector3d p_true = T_true.topRightCorner<3, 1>();
+  ExtrinsicTrace t;
+  trajectories::PoseList est;
+  int k = 0;
+  bool calibrated = false;
+  for (const vio::FrameResult& f : r.frames) {
+    t.failures += f.status == vio::FrameStatus::kFailed;
+    if (f.extrinsic_rotation_calibrated && !calibrated)
+      std::printf("    rotation calibrated at %.2f s, %.3f deg off\n", 1e-9 * double(f.t_ns - r.frames.front().t_ns),
+                  f.q_body_cam.angularDistance(q_true) * 180 / M_PI);
+    calibrated = f.extrinsic_rotation_calibrated;
+    if (f.status == vio::FrameStatus::kInitialized)
+      std::printf("    initialized at %.2f s\n", 1e-9 * double(f.t_ns - r.frames.front().t_ns));
+    if (!f.has_state) continue;
+    est.push_back({f.t_imu_ns, f.q_world_body.normalized(), f.p_world_body});
+    t.rot_err_deg = f.q_body_cam.angularDistance(q_true) * 180 / M_PI;
+    t.trans_err_m = (f.p_body_cam - p_true).norm();
+    if (++k % 90 == 0)
+      std::printf("    %5.1f s: rotation %.3f deg, translation %.1f mm off\n",
+                  1e-9 * double(f.t_ns - r.frames.front().t_ns), t.rot_err_deg, t.trans_err_m * 1e3);
+  }
+  if (est.size() >= 30) t.ate_m = trajectories::evaluate(gt, est).ate_m.rmse;
+  std::printf("  end: rotation %.4f deg, translation %.2f mm off; ATE %.4f m, %d failures\n", t.rot_err_deg,
+              t.trans_err_m * 1e3, t.ate_m, t.failures);
+  return t;
+}
+
+TEST_F(ExtrinsicOnSequence, RefinesAnExtrinsicThatIsOff) {
+  io::EurocSequence s = seq_;
+  const Eigen::Matrix3d dR = Eigen::AngleAxisd(2 * M_PI / 180, Eigen::Vector3d(1, 1, 1).normalized()).toRotationMatrix();
+  s.T_body_cam.topLeftCorner<3, 3>() = Eigen::Matrix3d(seq_.T_body_cam.topLeftCorner<3, 3>()) * dR;
+  s.T_body_cam.topRightCorner<3, 1>() += 0.03 * Eigen::Vector3d(1, -1, 1).normalized();
+  vio::SequenceVioOptions o;
+  o.estimator.estimate_extrinsic = true;
+  const ExtrinsicTrace t = runExtrinsic(s, seq_.T_body_cam, gt_, o);
+  EXPECT_EQ(t.failures, 0);
+  EXPECT_LE(t.rot_err_deg, 0.1);
+  EXPECT_LE(t.trans_err_m, 0.005);
+}
+
+TEST_F(ExtrinsicOnSequence, CalibratesTheRotationWhenNoneIsGiven) {
+  io::EurocSequence s = seq_;
+  s.T_body_cam = Eigen::Matrix4d::Identity();
+  vio::SequenceVioOptions o;
+  o.estimator.calibrate_extrinsic_rotation = true;
+  const ExtrinsicTrace t = runExtrinsic(s, seq_.T_body_cam, gt_, o);
+  EXPECT_EQ(t.failures, 0);
+  EXPECT_LE(t.rot_err_deg, 0.1);
+  EXPECT_LE(t.trans_err_m, 0.005);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "vio/backend/marginalization.h"
 #include "vio/backend/visual_factor.h"
 #include "vio/geometry/bearing.h"
+#include "vio/geometry/relative_pose.h"
 #include "vio/geometry/triangulation.h"
 #include "vio/imu/imu_factor.h"
 
@@ -55,6 +56,7 @@ void EstimatorOptions::validate() const {
   imu_noise.validate();
   check(std::isfinite(g_norm) && g_norm > 0, "g_norm", "a positive number [m/s^2]");
   check(window_size >= 4 && window_size <= 50, "window_size", "an integer in [4, 50]");
+  check(std::isfinite(backend_rate_hz) && backend_rate_hz >= 0, "backend_rate_hz", ">= 0 [Hz] (0 = every frame)");
   check(std::isfinite(keyframe_parallax_deg) && keyframe_parallax_deg >= 0, "keyframe_parallax_deg", ">= 0 [deg]");
   check(keyframe_min_common >= 0, "keyframe_min_common", ">= 0");
   check(std::isfinite(init_keyframe_spacing_s) && init_keyframe_spacing_s >= 0, "init_keyframe_spacing_s", ">= 0 [s]");
@@ -73,7 +75,8 @@ void EstimatorOptions::validate() const {
   check(min_landmarks >= 0, "min_landmarks", ">= 0");
   check(std::isfinite(max_td_change_s) && max_td_change_s > 0 && max_td_change_s <= 1, "max_td_change_s",
         "in (0, 1] [s]");
-  check(!estimate_extrinsic, "estimate_extrinsic", "false (online extrinsic estimation is not implemented yet)");
+  check(std::isfinite(extrinsic_rotation_min_excitation) && extrinsic_rotation_min_excitation > 0,
+        "extrinsic_rotation_min_excitation", "> 0");
 }
 
 struct Estimator::Prior {
@@ -84,13 +87,16 @@ Estimator::Estimator(const camera::Camera& camera, const Eigen::Isometry3d& T_bo
                      const EstimatorOptions& options)
     : camera_(camera),
       options_((options.validate(), options)),
-      tracker_(camera, options.tracker, CameraImuLink{T_body_cam.rotation(), td_s}),
+      tracker_(camera, options.tracker,
+               options.calibrate_extrinsic_rotation ? std::nullopt
+                                                    : std::optional<CameraImuLink>(CameraImuLink{T_body_cam.rotation(), td_s})),
       td0_(td_s),
       prior_(std::make_unique<Prior>()),
       pose_manifold_(std::make_unique<PoseManifold>()) {
   Eigen::Map<Eigen::Vector3d>{ex_} = T_body_cam.translation();
   Eigen::Map<Eigen::Quaterniond>(ex_ + 3) = Eigen::Quaterniond(T_body_cam.rotation()).normalized();
   td_[0] = td_s;
+  rotation_calibrated_ = !options_.calibrate_extrinsic_rotation;
 }
 
 Estimator::~Estimator() = default;
@@ -141,9 +147,36 @@ FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
   const double frame_td0 = options_.estimate_td ? td_[0] : td0_;
   out.t_imu_ns = t_ns + std::llround(frame_td0 * 1e9);
   out.td_s = td_[0];
+  out.q_body_cam = rotOf(ex_);
+  out.p_body_cam = posOf(ex_);
+  out.extrinsic_rotation_calibrated = rotation_calibrated_;
   out.timing.frontend_ms = frontend_ms;
   const std::int64_t prev_image_t_ns = prev_image_t_ns_;
   prev_image_t_ns_ = t_ns;
+  if (options_.backend_rate_hz > 0) {
+    bool send = false;
+    if (rate_ref_t_ns_ < 0) {
+      rate_ref_t_ns_ = t_ns;
+    } else {
+      const double span_s = 1e-9 * double(t_ns - rate_ref_t_ns_);
+      const double rate = double(rate_count_) / span_s;
+      if (span_s > 0 && std::round(rate) <= options_.backend_rate_hz) {
+        send = true;
+        if (std::abs(rate - options_.backend_rate_hz) < 0.01 * options_.backend_rate_hz) {
+          rate_ref_t_ns_ = t_ns;
+          rate_count_ = 0;
+        }
+        ++rate_count_;
+      }
+    }
+    if (!send) {
+      out.status = FrameStatus::kSkipped;
+      out.message = "skipped: not sent to the back end (backend_rate_hz)";
+      out.timing.backend_ms = msSince(t_back);
+      out.timing.total_ms = out.timing.frontend_ms + out.timing.backend_ms;
+      return out;
+    }
+  }
 
   auto frame = std::make_unique<Frame>();
   frame->id = next_frame_id_++;
@@ -213,7 +246,14 @@ FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
   if (!initialized_) {
     const double span_s =
         window_.empty() ? 0 : 1e-9 * double(window_.back()->t_imu_ns - window_.front()->t_imu_ns);
-    if (int(window_.size()) == options_.window_size + 1 &&
+    if (!rotation_calibrated_) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "extrinsic rotation not calibrated yet: %zu rotation pairs, excitation %.3f (needs %d, %.3f)",
+                    rotation_pairs_.size(), rotation_excitation_, options_.window_size,
+                    options_.extrinsic_rotation_min_excitation);
+      out.message = buf;
+    }
+    if (rotation_calibrated_ && int(window_.size()) == options_.window_size + 1 &&
         span_s >= 0.999 * options_.window_size * options_.init_keyframe_spacing_s) {
       const auto t_init = std::chrono::steady_clock::now();
       const bool ok = tryInitialize(&out);
@@ -254,6 +294,7 @@ FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
       const std::size_t n = window_.size();
       const double dt_s = 1e-9 * double(window_[n - 2]->t_imu_ns - window_[n - 3]->t_imu_ns);
       out.keyframe = out.keyframe && dt_s >= options_.init_keyframe_spacing_s;
+      if (out.keyframe && !rotation_calibrated_) addRotationPair(*window_[n - 3], *window_[n - 2]);
     }
     if (out.keyframe)
       marginalizeOldest();
@@ -408,7 +449,7 @@ void Estimator::optimize(int max_iterations) {
   }
   problem.AddParameterBlock(ex_, 7, pose_manifold_.get());
   problem.AddParameterBlock(td_, 1);
-  problem.SetParameterBlockConstant(ex_);
+  if (!options_.estimate_extrinsic && !options_.calibrate_extrinsic_rotation) problem.SetParameterBlockConstant(ex_);
   if (!options_.estimate_td) {
     problem.SetParameterBlockConstant(td_);
   } else {
@@ -681,6 +722,87 @@ void Estimator::dropSecondNewest() {
   window_.erase(window_.begin() + std::ptrdiff_t(n - 2));
 }
 
+namespace {
+
+// Quaternion products as matrices on [w, x, y, z]: a (x) b = left(a) b = right(b) a.
+Eigen::Matrix4d quatLeft(const Eigen::Quaterniond& q) {
+  Eigen::Matrix4d m;
+  m << q.w(), -q.x(), -q.y(), -q.z(),  //
+      q.x(), q.w(), -q.z(), q.y(),     //
+      q.y(), q.z(), q.w(), -q.x(),     //
+      q.z(), -q.y(), q.x(), q.w();
+  return m;
+}
+Eigen::Matrix4d quatRight(const Eigen::Quaterniond& q) {
+  Eigen::Matrix4d m;
+  m << q.w(), -q.x(), -q.y(), -q.z(),  //
+      q.x(), q.w(), q.z(), -q.y(),     //
+      q.y(), -q.z(), q.w(), q.x(),     //
+      q.z(), q.y(), -q.x(), q.w();
+  return m;
+}
+
+}  // namespace
+
+// calibrate_extrinsic_rotation: one more pair of rotations between the keyframes a and b (b's IMU
+// interval starts at a), then R_body_cam solved from all pairs so far. With q_b = R_ba_bb (the
+// gyro's pre-integrated rotation, the bias still unknown: 0) and q_c = R_ca_cb (from the bearings
+// the two frames share: vio/geometry's relative pose), a rigid rig gives q_b (x) q_bc = q_bc (x) q_c,
+// i.e. (left(q_b) - right(q_c)) q_bc = 0: four rows per pair, stacked, each pair weighted by a
+// Huber weight on its angular misfit under the previous solution (1 below 5 deg, 5 deg / misfit
+// above: a pair with a bad vision rotation counts little), q_bc the right singular vector of the
+// smallest singular value. The rotation is observable once the second-smallest singular value is
+// large (rotations about two different axes at least); a single axis leaves a one-dimensional
+// family of solutions, and the second-smallest singular value near zero.
+void Estimator::addRotationPair(const Frame& a, const Frame& b) {
+  if (!b.imu) return;
+  std::vector<Eigen::Vector3d> fa, fb;
+  for (const auto& [id, lm] : landmarks_) {
+    const Observation* oa = nullptr;
+    const Observation* ob = nullptr;
+    for (const Observation& o : lm.obs) {
+      if (o.frame_id == a.id) oa = &o;
+      if (o.frame_id == b.id) ob = &o;
+    }
+    if (oa && ob) {
+      fa.push_back(oa->f);
+      fb.push_back(ob->f);
+    }
+  }
+  RelativePoseOptions ro;
+  ro.threshold_rad = options_.tracker.ransac_threshold_deg * kDeg * 2;
+  ro.seed = options_.tracker.seed + std::uint64_t(b.id);
+  if (int(fa.size()) < 20) return;
+  const RelativePose rp = estimateRelativePose(fa, fb, ro);
+  if (!rp.ok || rp.num_inliers < 20) return;
+  const Eigen::Quaterniond q_c(rp.R_2_1.transpose());  // R_ca_cb
+  const Eigen::Quaterniond q_b = b.imu->deltaQ(Eigen::Vector3d::Zero());
+  rotation_pairs_.emplace_back(q_b.normalized(), q_c.normalized());
+
+  const Eigen::Quaterniond q_prev = rotOf(ex_);
+  const std::size_t n = rotation_pairs_.size();
+  Eigen::MatrixXd A(4 * n, 4);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& [qb, qc] = rotation_pairs_[k];
+    double w = 1;
+    if (n > 1) {
+      // The misfit of this pair under the previous solution: R_c against R_bc^T R_b R_bc.
+      const Eigen::Quaterniond pred = q_prev.conjugate() * qb * q_prev;
+      const double err_deg = qc.angularDistance(pred) / kDeg;
+      if (err_deg > 5) w = 5 / err_deg;
+    }
+    A.block<4, 4>(4 * std::ptrdiff_t(k), 0) = w * (quatLeft(qb) - quatRight(qc));
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
+  const Eigen::Vector4d x = svd.matrixV().col(3);
+  Eigen::Quaterniond q_bc(x(0), x(1), x(2), x(3));
+  q_bc.normalize();
+  rotOf(ex_) = q_bc;
+  rotation_excitation_ = svd.singularValues()(2);
+  if (int(n) >= options_.window_size && rotation_excitation_ >= options_.extrinsic_rotation_min_excitation)
+    rotation_calibrated_ = true;
+}
+
 void Estimator::reset() {
   window_.clear();
   landmarks_.clear();
@@ -698,6 +820,8 @@ void Estimator::fillState(FrameResult* out) const {
   out->b_a = Eigen::Vector3d(f.sb + 3);
   out->b_g = Eigen::Vector3d(f.sb + 6);
   out->td_s = td_[0];
+  out->q_body_cam = rotOf(ex_);
+  out->p_body_cam = posOf(ex_);
 }
 
 }  // namespace palsim::vio

@@ -55,6 +55,11 @@ struct EstimatorOptions {
   ImuNoise imu_noise;            ///< continuous-time densities (Kalibr units)
   double g_norm = 9.81;          ///< |g| [m/s²]
   int window_size = 10;          ///< keyframes in the window (plus the newest frame)
+  /// At most this many frames per second go to the back end (VINS-Mono's and LF-VIO's `freq`, with
+  /// their rule: frame k goes when round(n / (t_k - t_ref)) <= rate, n the frames sent since t_ref,
+  /// which restarts whenever the achieved rate is within 1 % of the target; the first image starts
+  /// the count and is not sent). Every image is still tracked; the others report kSkipped. 0 = all.
+  double backend_rate_hz = 0;
   /// Second-newest frame is a keyframe when the mean rotation-compensated parallax of its features
   /// to the frame before it reaches this [deg], or fewer than keyframe_min_common features are common.
   double keyframe_parallax_deg = 1.0;
@@ -89,7 +94,18 @@ struct EstimatorOptions {
   /// given (a bound of the solve; callers feed IMU samples this far ahead of t_image + td).
   bool estimate_td = false;
   double max_td_change_s = 0.05;
+  /// Online extrinsic: T_body_cam (rotation and translation) is a state of the window, refined from
+  /// the given one.
   bool estimate_extrinsic = false;
+  /// VINS's estimate_extrinsic 2, "no prior": the given R_body_cam is no calibration. Before the
+  /// initialization, R_body_cam is solved from paired rotations (vision between consecutive
+  /// keyframes, the gyro's pre-integrated rotation between the same two) as q_b (x) q_bc = q_bc (x) q_c,
+  /// robustly weighted; the initialization waits until that system is well conditioned (its second-
+  /// smallest singular value >= extrinsic_rotation_min_excitation, and window_size pairs at least),
+  /// and from then on T_body_cam is refined as with estimate_extrinsic. The front end then seeds KLT
+  /// without the gyro (it would need the rotation it does not have).
+  bool calibrate_extrinsic_rotation = false;
+  double extrinsic_rotation_min_excitation = 0.25;
 
   /// Throws std::invalid_argument naming the field and what was expected.
   void validate() const;
@@ -117,6 +133,10 @@ struct FrameResult {
   Eigen::Vector3d p_world_body = Eigen::Vector3d::Zero(), v_world = Eigen::Vector3d::Zero();
   Eigen::Vector3d b_a = Eigen::Vector3d::Zero(), b_g = Eigen::Vector3d::Zero();
   double td_s = 0;
+  /// T_body_cam as estimated (the given one unless estimate_extrinsic / calibrate_extrinsic_rotation).
+  Eigen::Quaterniond q_body_cam = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d p_body_cam = Eigen::Vector3d::Zero();
+  bool extrinsic_rotation_calibrated = true;  ///< false while calibrate_extrinsic_rotation still waits
   int features = 0, features_neg = 0;  ///< tracked features, of them with bearing z < 0
   int landmarks = 0;                   ///< landmarks with a depth in the window
   FrameTiming timing;  ///< total_ms = frontend_ms + backend_ms (the work; a pipelined run overlaps them)
@@ -198,6 +218,7 @@ class Estimator {
   void reanchor(Landmark* lm, const Eigen::Isometry3d& T_wc_anchor);
   void fillState(FrameResult* out) const;
   double secondNewestParallaxDeg(int* common) const;
+  void addRotationPair(const Frame& a, const Frame& b);
 
   camera::Camera camera_;
   EstimatorOptions options_;
@@ -206,6 +227,8 @@ class Estimator {
   double td_[1];
   double td0_;  ///< the time offset given (the tracker's gyro prediction keeps using it)
   std::int64_t prev_image_t_ns_ = -1;  ///< the previous addTracked frame's stamp
+  std::int64_t rate_ref_t_ns_ = -1;    ///< backend_rate_hz: the count's reference time and count
+  int rate_count_ = 0;
   std::vector<ImuSample> imu_;
   std::deque<std::unique_ptr<Frame>> window_;
   std::map<std::int64_t, Landmark> landmarks_;
@@ -219,6 +242,11 @@ class Estimator {
   FrameResult last_good_;
   bool have_last_good_ = false;
   bool place_on_last_good_ = false;
+  // calibrate_extrinsic_rotation: the paired rotations so far (q_body: a->b from the gyro, q_cam:
+  // from the bearings), and whether R_body_cam has been solved from them.
+  std::vector<std::pair<Eigen::Quaterniond, Eigen::Quaterniond>> rotation_pairs_;
+  bool rotation_calibrated_ = true;
+  double rotation_excitation_ = 0;  ///< second-smallest singular value of the last solve
 };
 
 }  // namespace palsim::vio
