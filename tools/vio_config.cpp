@@ -179,6 +179,7 @@ void visit(VioConfig& c, V& v) {
   v("huber_sigmas", i.huber_sigmas, "Huber corner of the BA residual [sigmas]");
   v("ba_max_iterations", i.ba_max_iterations, "BA iterations (a count, never a time)");
   v("max_g_norm_error", i.max_g_norm_error, "reject the alignment when | |g| - g_norm | exceeds this [m/s^2]");
+  v("max_scale_rel_sigma", i.max_scale_rel_sigma, "reject the alignment when its scale's relative standard deviation exceeds this");
 
   vio::ImuNoise& n = c.estimator.imu_noise;
   v.section("imu", "IMU noise (continuous time, Kalibr / EuRoC sensor.yaml units) and gravity.");
@@ -188,6 +189,9 @@ void visit(VioConfig& c, V& v) {
   v("acc_w", n.acc_w, "accelerometer bias random walk [m/s^3/sqrt(Hz)]");
   v("gyr_w", n.gyr_w, "gyroscope bias random walk [rad/s^2/sqrt(Hz)]");
   v("g_norm", c.estimator.g_norm, "|g| [m/s^2] (also used by the initialization)");
+  v("gyro_saturation_radps", c.estimator.gyro_saturation_radps, "gyroscope range [rad/s]: samples at it are clipped (0 = not known)");
+  v("accel_saturation_mps2", c.estimator.accel_saturation_mps2, "accelerometer range [m/s^2] (0 = not known)");
+  v("saturated_imu_weight", c.estimator.saturated_imu_weight, "an IMU interval with clipped samples weighs this times its information");
 
   vio::EstimatorOptions& e = c.estimator;
   v.section("window", "Sliding window (vio/backend, vio/estimator).");

@@ -90,6 +90,8 @@ init:
   ba_max_iterations: 50
   # reject the alignment when | |g| - g_norm | exceeds this [m/s^2]
   max_g_norm_error: 0.2
+  # reject the alignment when its scale's relative standard deviation exceeds this
+  max_scale_rel_sigma: 0.02
 
 # IMU noise (continuous time, Kalibr / EuRoC sensor.yaml units) and gravity.
 imu:
@@ -105,6 +107,12 @@ imu:
   gyr_w: 1.9393e-05
   # |g| [m/s^2] (also used by the initialization)
   g_norm: 9.81
+  # gyroscope range [rad/s]: samples at it are clipped (0 = not known)
+  gyro_saturation_radps: 0.0
+  # accelerometer range [m/s^2] (0 = not known)
+  accel_saturation_mps2: 0.0
+  # an IMU interval with clipped samples weighs this times its information
+  saturated_imu_weight: 1e-04
 
 # Sliding window (vio/backend, vio/estimator).
 window:

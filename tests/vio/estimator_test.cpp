@@ -39,6 +39,11 @@ void loadSequence(const char* name, const char* config, io::EurocSequence* seq, 
   *gt = trajectories::readTumFile((dir / "groundtruth.tum").string());
 }
 
+// The bounds of a good run on the 12 s test sequences at 640x480.
+struct EstimatorBounds {
+  static constexpr double kMaxInitS = 2.0, kMaxAteM = 0.01, kMaxRpeTPct = 0.5, kMaxRpeRDegPerM = 0.15;
+};
+
 struct VioRun {
   vio::SequenceVioResult result;
   trajectories::EvalResult eval;
@@ -48,7 +53,7 @@ struct VioRun {
   bool finite = true;
 };
 
-class EstimatorOnSequence : public ::testing::Test {
+class EstimatorOnSequence : public ::testing::Test, public EstimatorBounds {
  protected:
   static void SetUpTestSuite() { loadSequence("estimator_test_v1", kConfig, &seq_, &gt_); }
 
@@ -76,10 +81,10 @@ class EstimatorOnSequence : public ::testing::Test {
 
   // The bounds of a good run (the nominal one is far inside them; see the figures in vio/README.md).
   static bool withinBounds(const VioRun& r) {
-    return r.scored && r.finite && r.failures == 0 && r.init_s <= kMaxInitS && r.eval.ate_m.rmse <= kMaxAteM &&
-           r.eval.rpe_t_pct <= kMaxRpeTPct && r.eval.rpe_r_deg_per_m <= kMaxRpeRDegPerM;
+    using B = EstimatorBounds;
+    return r.scored && r.finite && r.failures == 0 && r.init_s <= B::kMaxInitS && r.eval.ate_m.rmse <= B::kMaxAteM &&
+           r.eval.rpe_t_pct <= B::kMaxRpeTPct && r.eval.rpe_r_deg_per_m <= B::kMaxRpeRDegPerM;
   }
-  static constexpr double kMaxInitS = 2.0, kMaxAteM = 0.01, kMaxRpeTPct = 0.5, kMaxRpeRDegPerM = 0.15;
 
   static io::EurocSequence seq_;
   static trajectories::PoseList gt_;
@@ -153,6 +158,44 @@ TEST_F(EstimatorOnSequence, BrokenConventionsBreakTheBounds) {
   }
 }
 
+// The requirements of a run under a hard condition: no NaN in any state; either no failure and the
+// trajectory within the nominal bounds times bound_scale, or every failure detected and reported
+// with its reason, a re-initialization after the last one, and the trajectory from that re-
+// initialization on (aligned on its own) within bound_scale times the nominal ATE.
+void checkHardRun(const VioRun& r, const trajectories::PoseList& gt, double bound_scale) {
+  EXPECT_TRUE(r.finite);
+  ASSERT_TRUE(r.scored);
+  if (r.failures == 0) {
+    EXPECT_EQ(r.init_s <= EstimatorBounds::kMaxInitS, true);
+    EXPECT_LE(r.eval.ate_m.rmse, bound_scale * EstimatorBounds::kMaxAteM);
+    EXPECT_LE(r.eval.rpe_t_pct, bound_scale * EstimatorBounds::kMaxRpeTPct);
+    EXPECT_LE(r.eval.rpe_r_deg_per_m, bound_scale * EstimatorBounds::kMaxRpeRDegPerM);
+    return;
+  }
+  int last_failed = -1, reinit = -1;
+  for (std::size_t k = 0; k < r.result.frames.size(); ++k) {
+    const vio::FrameResult& f = r.result.frames[k];
+    if (f.status == vio::FrameStatus::kFailed) {
+      last_failed = int(k);
+      reinit = -1;
+      EXPECT_FALSE(f.message.empty());
+      std::printf("    failure at frame %zu: %s\n", k, f.message.c_str());
+    }
+    if (f.status == vio::FrameStatus::kInitialized && last_failed >= 0 && reinit < 0) reinit = int(k);
+  }
+  ASSERT_GT(reinit, last_failed) << "no re-initialization after the last failure";
+  trajectories::PoseList after;
+  for (std::size_t k = std::size_t(reinit); k < r.result.frames.size(); ++k) {
+    const vio::FrameResult& f = r.result.frames[k];
+    if (f.has_state) after.push_back({f.t_imu_ns, f.q_world_body.normalized(), f.p_world_body});
+  }
+  ASSERT_GE(after.size(), 30u) << "too little trajectory after the re-initialization to score";
+  const double ate_after = trajectories::evaluate(gt, after).ate_m.rmse;
+  std::printf("    re-initialized at frame %d; ATE from there on (own alignment) %.4f m over %zu poses\n", reinit,
+              ate_after, after.size());
+  EXPECT_LE(ate_after, bound_scale * EstimatorBounds::kMaxAteM);
+}
+
 // Hard conditions made from the same sequence (real data is not this clean). For each: no NaN in any
 // state, and either no failure with the trajectory within the nominal bounds (scaled where the
 // condition itself costs accuracy), or a failure that is detected, reported and followed by a
@@ -200,31 +243,11 @@ TEST_F(EstimatorOnSequence, HoldsUpUnderHardConditions) {
     io::EurocSequence s = seq_;
     c.make(&s);
     const VioRun r = run(s);
-    EXPECT_TRUE(r.finite);
-    ASSERT_TRUE(r.scored);
     int skipped = 0;
     for (const vio::FrameResult& f : r.result.frames) skipped += f.status == vio::FrameStatus::kSkipped;
     if (skipped > 0) std::printf("    %d frame(s) skipped\n", skipped);
     EXPECT_EQ(skipped > 0, c.expect_skipped);
-    if (r.failures == 0) {
-      EXPECT_EQ(r.init_s <= kMaxInitS, true);
-      EXPECT_LE(r.eval.ate_m.rmse, c.bound_scale * kMaxAteM);
-      EXPECT_LE(r.eval.rpe_t_pct, c.bound_scale * kMaxRpeTPct);
-      EXPECT_LE(r.eval.rpe_r_deg_per_m, c.bound_scale * kMaxRpeRDegPerM);
-    } else {
-      // A failure must say why, and initialization must come back.
-      int failed = -1, reinit = -1;
-      for (std::size_t k = 0; k < r.result.frames.size(); ++k) {
-        const vio::FrameResult& f = r.result.frames[k];
-        if (f.status == vio::FrameStatus::kFailed && failed < 0) {
-          failed = int(k);
-          EXPECT_FALSE(f.message.empty());
-          std::printf("    failure at frame %zu: %s\n", k, f.message.c_str());
-        }
-        if (f.status == vio::FrameStatus::kInitialized && failed >= 0 && reinit < 0) reinit = int(k);
-      }
-      EXPECT_GT(reinit, failed);
-    }
+    checkHardRun(r, gt_, c.bound_scale);
   }
 }
 
@@ -311,6 +334,123 @@ TEST_F(EstimatorOnSequence, RecoversFromACameraDropout) {
   // The dead-reckoned gap (about 1.5 s of IMU only) costs centimetres, not metres.
   EXPECT_LE(e_all.ate_m.rmse, 0.1);
 }
+
+}  // namespace
+
+namespace {
+
+// The lights dimmed for 2 s (a textureless stretch): from 4 s to 6 s after the first image every
+// image is the rendered one at 5 % of its brightness with the sensor's read noise (1 DN) added again
+// and quantized to 8 bits, so the texture's contrast sinks to a few DN, near the noise. Whether the
+// estimator carries on through it or fails and re-initializes, checkHardRun's requirements hold.
+TEST_F(EstimatorOnSequence, HoldsUpWhenTheLightsAreDimmed) {
+  std::vector<cv::Mat> images;
+  const auto& cam = seq_.calibration->camera;
+  cv::RNG rng(23);
+  int dimmed = 0;
+  for (std::size_t k = 0; k < seq_.images.size(); ++k) {
+    cv::Mat img = vio::readFrontendImage(seq_.images[k].path, cam.width(), cam.height());
+    const double t = 1e-9 * double(seq_.images[k].t_ns - seq_.images.front().t_ns);
+    if (t >= 4.0 && t < 6.0) {
+      cv::Mat f, noise(img.size(), CV_32F);
+      img.convertTo(f, CV_32F, 0.05);
+      rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
+      f += noise;
+      f.convertTo(img, CV_8U);  // rounds and saturates
+      ++dimmed;
+    }
+    images.push_back(img);
+  }
+  ASSERT_EQ(dimmed, 60);
+  vio::SequenceVioOptions o;
+  o.images = &images;
+  const VioRun r = run(seq_, o);
+  checkHardRun(r, gt_, 1.0);
+}
+
+// Hard conditions that need their own rendering: fast yaw, motion blur, a saturating gyroscope.
+// Each is the 12 s test profile (640x480, 30 Hz) with one thing changed.
+struct GeneratedCase {
+  const char* name;
+  const char* cache;
+  const char* config;
+  std::function<void(vio::SequenceVioOptions*)> options;
+  /// The nominal bounds times this. 1 for fast yaw (the gyro-seeded KLT follows 4 rad/s, 7.6 deg a
+  /// frame) and for the clipped gyroscope (an interval with a clipped sample weighs little once the
+  /// range is known; without it the clipped stretch is integrated as if true, and a failure is
+  /// allowed, to be reported and recovered from). 2 for the blur: a feature's centre stays put (the
+  /// exposure is centred on the stamp), but a 2.6 deg smear (6 px here) flattens the gradients KLT
+  /// aligns on, and its error grows with it (measured: ATE 10.9 mm against 5.7 mm for the same
+  /// motion unblurred, the range-known saturation run).
+  double bound_scale = 1;
+};
+
+class HardSequences : public ::testing::TestWithParam<GeneratedCase> {};
+
+TEST_P(HardSequences, HoldUp) {
+  const GeneratedCase& c = GetParam();
+  std::printf("  %s:\n", c.name);
+  io::EurocSequence seq;
+  trajectories::PoseList gt;
+  loadSequence(c.cache, c.config, &seq, &gt);
+  vio::SequenceVioOptions o;
+  if (c.options) c.options(&o);
+  VioRun r;
+  r.result = vio::runVio(seq, o);
+  trajectories::PoseList est;
+  for (const vio::FrameResult& f : r.result.frames) {
+    r.failures += f.status == vio::FrameStatus::kFailed;
+    if (f.status == vio::FrameStatus::kInitialized && std::isnan(r.init_s))
+      r.init_s = 1e-9 * double(f.t_ns - r.result.frames.front().t_ns);
+    if (!f.has_state) continue;
+    r.finite = r.finite && f.p_world_body.allFinite() && f.q_world_body.coeffs().allFinite() && f.v_world.allFinite();
+    est.push_back({f.t_imu_ns, f.q_world_body.normalized(), f.p_world_body});
+  }
+  r.scored = est.size() >= 30;
+  if (r.scored) r.eval = trajectories::evaluate(gt, est);
+  std::printf("    ATE %.4f m, RPEt %.3f %%, RPEr %.4f deg/m, init after %.2f s, %d failures\n", r.eval.ate_m.rmse,
+              r.eval.rpe_t_pct, r.eval.rpe_r_deg_per_m, r.init_s, r.failures);
+  checkHardRun(r, gt, c.bound_scale);
+}
+
+const char* kYaw4Config = R"(name: hard_yaw4
+seed: 5
+scene: {room_texture_size: 1024}
+calibration: PALSIM_SOURCE/config/calib/pal_640x480_camodocal.yaml
+trajectory: {type: palvio_motion, duration_s: 12, seed: 6, yaw_rate_peak_radps: 4.0}
+camera: {rate_hz: 30, spp: 1, write_depth: false}
+)";
+const char* kBlurConfig = R"(name: hard_blur
+seed: 5
+scene: {room_texture_size: 1024}
+calibration: PALSIM_SOURCE/config/calib/pal_640x480_camodocal.yaml
+trajectory: {type: palvio_motion, duration_s: 12, seed: 6, yaw_rate_peak_radps: 2.3}
+camera: {rate_hz: 30, spp: 1, exposure_s: 0.02, blur_samples: 8, write_depth: false}
+)";
+const char* kSaturationConfig = R"(name: hard_saturation
+seed: 5
+scene: {room_texture_size: 1024}
+calibration: PALSIM_SOURCE/config/calib/pal_640x480_camodocal.yaml
+trajectory: {type: palvio_motion, duration_s: 12, seed: 6, yaw_rate_peak_radps: 2.3}
+imu: {noise: {gyroscope_saturation_radps: 2.0}}
+camera: {rate_hz: 30, spp: 1, write_depth: false}
+)";
+
+std::string hardCaseName(const ::testing::TestParamInfo<GeneratedCase>& p) {
+  static const char* const names[] = {"Yaw4RadPerS", "MotionBlur", "GyroSaturatedRangeKnown", "GyroSaturatedRangeUnknown"};
+  return names[p.index];
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Estimator, HardSequences,
+    ::testing::Values(
+        GeneratedCase{"yaw at 4 rad/s", "hard_yaw4_v1", kYaw4Config, nullptr},
+        GeneratedCase{"motion blur: 20 ms exposure at up to 2.3 rad/s", "hard_blur_v1", kBlurConfig, nullptr, 2.0},
+        GeneratedCase{"gyroscope clipped at 2 rad/s (peaks 2.3), range given", "hard_saturation_v1", kSaturationConfig,
+                      [](vio::SequenceVioOptions* o) { o->estimator.gyro_saturation_radps = 2.0; }},
+        GeneratedCase{"gyroscope clipped at 2 rad/s (peaks 2.3), range not given", "hard_saturation_v1",
+                      kSaturationConfig, nullptr}),
+    hardCaseName);
 
 }  // namespace
 

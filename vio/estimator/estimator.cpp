@@ -56,6 +56,9 @@ void EstimatorOptions::validate() const {
   imu_noise.validate();
   check(std::isfinite(g_norm) && g_norm > 0, "g_norm", "a positive number [m/s^2]");
   check(window_size >= 4 && window_size <= 50, "window_size", "an integer in [4, 50]");
+  check(std::isfinite(gyro_saturation_radps) && gyro_saturation_radps >= 0, "gyro_saturation_radps", ">= 0 [rad/s] (0 = not known)");
+  check(std::isfinite(accel_saturation_mps2) && accel_saturation_mps2 >= 0, "accel_saturation_mps2", ">= 0 [m/s^2] (0 = not known)");
+  check(std::isfinite(saturated_imu_weight) && saturated_imu_weight > 0 && saturated_imu_weight <= 1, "saturated_imu_weight", "in (0, 1]");
   check(std::isfinite(backend_rate_hz) && backend_rate_hz >= 0, "backend_rate_hz", ">= 0 [Hz] (0 = every frame)");
   check(std::isfinite(keyframe_parallax_deg) && keyframe_parallax_deg >= 0, "keyframe_parallax_deg", ">= 0 [deg]");
   check(keyframe_min_common >= 0, "keyframe_min_common", ">= 0");
@@ -205,6 +208,7 @@ FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
       return out;
     } else {
       frame->imu = pre;
+      frame->clipped = clippedSamples(prev.t_imu_ns, frame->t_imu_ns);
       std::copy(prev.sb, prev.sb + 9, frame->sb);
       if (initialized_) {
         const double dt = pre->dtS();
@@ -244,8 +248,17 @@ FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
 
   const FrameResult prev_out = last_good_;
   if (!initialized_) {
+    // The window must span window_size keyframe intervals. With frame times that are an exact
+    // multiple of the spacing apart, the window can lock into a cycle that keeps it just short of
+    // that (the newest frame follows the last keyframe by less than one interval, and at one
+    // interval the oldest goes): once the window has been full for that long a time without
+    // reaching the span, the attempt is made anyway.
     const double span_s =
         window_.empty() ? 0 : 1e-9 * double(window_.back()->t_imu_ns - window_.front()->t_imu_ns);
+    const double need_s = 0.999 * options_.window_size * options_.init_keyframe_spacing_s;
+    if (int(window_.size()) < options_.window_size + 1 || span_s >= need_s) full_since_ns_ = -1;
+    else if (full_since_ns_ < 0) full_since_ns_ = window_.back()->t_imu_ns;
+    const bool locked = full_since_ns_ >= 0 && 1e-9 * double(window_.back()->t_imu_ns - full_since_ns_) >= need_s;
     if (!rotation_calibrated_) {
       char buf[160];
       std::snprintf(buf, sizeof buf, "extrinsic rotation not calibrated yet: %zu rotation pairs, excitation %.3f (needs %d, %.3f)",
@@ -254,7 +267,7 @@ FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
       out.message = buf;
     }
     if (rotation_calibrated_ && int(window_.size()) == options_.window_size + 1 &&
-        span_s >= 0.999 * options_.window_size * options_.init_keyframe_spacing_s) {
+        (span_s >= need_s || locked)) {
       const auto t_init = std::chrono::steady_clock::now();
       const bool ok = tryInitialize(&out);
       out.timing.init_ms = msSince(t_init);
@@ -440,6 +453,7 @@ void Estimator::optimize(int max_iterations) {
   po.disable_all_safety_checks = true;
   ceres::Problem problem(po);
   const ceres::CauchyLoss loss(options_.loss_scale_sigma);
+  ceres::ScaledLoss saturated(nullptr, options_.saturated_imu_weight, ceres::DO_NOT_TAKE_OWNERSHIP);
   // No explicit elimination ordering: Ceres's ParameterBlockOrdering sorts a group by block address,
   // which differs between runs and would change the order of floating-point sums in the Schur
   // complement (results no longer byte-identical); Ceres's own ordering follows insertion order.
@@ -463,7 +477,8 @@ void Estimator::optimize(int max_iterations) {
     Frame& a = *window_[k - 1];
     Frame& b = *window_[k];
     if (!b.imu) continue;
-    problem.AddResidualBlock(new ImuFactor(b.imu.get(), g_w), nullptr, a.pose, a.sb, b.pose, b.sb);
+    problem.AddResidualBlock(new ImuFactor(b.imu.get(), g_w), b.clipped > 0 ? &saturated : nullptr, a.pose, a.sb,
+                             b.pose, b.sb);
   }
   const double sigma = options_.bearing_sigma_deg * kDeg;
   for (auto& [id, lm] : landmarks_) {
@@ -531,7 +546,27 @@ void Estimator::removeOutliers() {
   }
 }
 
+int Estimator::clippedSamples(std::int64_t t0_ns, std::int64_t t1_ns) const {
+  const double g = 0.999 * options_.gyro_saturation_radps, a = 0.999 * options_.accel_saturation_mps2;
+  if (!(g > 0) && !(a > 0)) return 0;
+  int n = 0;
+  for (const ImuSample& s : imu_) {
+    if (s.t_ns < t0_ns || s.t_ns > t1_ns) continue;
+    n += (g > 0 && s.gyr.cwiseAbs().maxCoeff() >= g) || (a > 0 && s.acc.cwiseAbs().maxCoeff() >= a);
+  }
+  return n;
+}
+
 std::string Estimator::detectFailure(const FrameResult& prev) const {
+  std::string why = detectFailureReason(prev);
+  if (why.empty()) return why;
+  int clipped = 0;
+  for (const auto& f : window_) clipped += f->clipped;
+  if (clipped > 0) why += "; the IMU was saturated (" + std::to_string(clipped) + " clipped samples in the window)";
+  return why;
+}
+
+std::string Estimator::detectFailureReason(const FrameResult& prev) const {
   const Frame& f = *window_.back();
   const Eigen::Vector3d v(f.sb), b_a(f.sb + 3), b_g(f.sb + 6);
   char buf[160];
@@ -644,7 +679,12 @@ void Estimator::marginalizeOldest() {
     const Eigen::Vector3d g_w(0, 0, -options_.g_norm);
     if (f1.imu) {
       costs.push_back(std::make_unique<ImuFactor>(f1.imu.get(), g_w));
-      factors.push_back({costs.back().get(), nullptr, {f0.pose, f0.sb, f1.pose, f1.sb}, {0, 1}});
+      ceres::LossFunction* l = nullptr;
+      if (f1.clipped > 0) {
+        losses.push_back(std::make_unique<ceres::ScaledLoss>(nullptr, options_.saturated_imu_weight, ceres::TAKE_OWNERSHIP));
+        l = losses.back().get();
+      }
+      factors.push_back({costs.back().get(), l, {f0.pose, f0.sb, f1.pose, f1.sb}, {0, 1}});
     }
     const double sigma = options_.bearing_sigma_deg * kDeg;
     for (auto& [id, lm] : landmarks_) {
@@ -699,7 +739,10 @@ void Estimator::dropSecondNewest() {
   // The newest frame's IMU interval now starts at b.
   if (nw.imu && s.imu) {
     auto pre = std::make_shared<Preintegration>(s.imu->linearizedBa(), s.imu->linearizedBg(), options_.imu_noise);
-    if (pre->integrate(imu_, b.t_imu_ns, nw.t_imu_ns)) nw.imu = pre;
+    if (pre->integrate(imu_, b.t_imu_ns, nw.t_imu_ns)) {
+      nw.imu = pre;
+      nw.clipped = clippedSamples(b.t_imu_ns, nw.t_imu_ns);
+    }
   }
   const Eigen::Isometry3d T_wcs = T_world_cam(s);
   for (auto it = landmarks_.begin(); it != landmarks_.end();) {

@@ -53,6 +53,13 @@ struct EstimatorOptions {
   TrackerOptions tracker;
   InitOptions init;              ///< its g_norm is ignored: g_norm below serves the whole estimator
   ImuNoise imu_noise;            ///< continuous-time densities (Kalibr units)
+  /// The IMU's measurement ranges (0 = not known): a sample with an axis at 0.999 of its range or
+  /// beyond is taken as clipped. An IMU interval with a clipped sample weighs saturated_imu_weight
+  /// times its information in the window (vision then decides that stretch), and a failure in a
+  /// window with clipped samples says so.
+  double gyro_saturation_radps = 0;
+  double accel_saturation_mps2 = 0;
+  double saturated_imu_weight = 1e-4;
   double g_norm = 9.81;          ///< |g| [m/s²]
   int window_size = 10;          ///< keyframes in the window (plus the newest frame)
   /// At most this many frames per second go to the back end (VINS-Mono's and LF-VIO's `freq`, with
@@ -199,6 +206,7 @@ class Estimator {
     double pose[7] = {0, 0, 0, 0, 0, 0, 1};
     double sb[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     std::shared_ptr<Preintegration> imu;  ///< from the previous window frame; null for the first
+    int clipped = 0;  ///< IMU samples of that interval at the measurement range (see gyro_saturation_radps)
     Eigen::Vector3d t_imu_rot_prev = Eigen::Vector3d::Zero();
   };
 
@@ -209,6 +217,7 @@ class Estimator {
   void optimize(int max_iterations);
   void removeOutliers();
   std::string detectFailure(const FrameResult& prev) const;
+  std::string detectFailureReason(const FrameResult& prev) const;
   void slideWindow();
   void marginalizeOldest();
   void dropSecondNewest();
@@ -219,6 +228,7 @@ class Estimator {
   void fillState(FrameResult* out) const;
   double secondNewestParallaxDeg(int* common) const;
   void addRotationPair(const Frame& a, const Frame& b);
+  int clippedSamples(std::int64_t t0_ns, std::int64_t t1_ns) const;
 
   camera::Camera camera_;
   EstimatorOptions options_;
@@ -229,6 +239,7 @@ class Estimator {
   std::int64_t prev_image_t_ns_ = -1;  ///< the previous addTracked frame's stamp
   std::int64_t rate_ref_t_ns_ = -1;    ///< backend_rate_hz: the count's reference time and count
   int rate_count_ = 0;
+  std::int64_t full_since_ns_ = -1;  ///< before initialization: since when the window is full but short of its span
   std::vector<ImuSample> imu_;
   std::deque<std::unique_ptr<Frame>> window_;
   std::map<std::int64_t, Landmark> landmarks_;

@@ -76,6 +76,10 @@ struct InitOptions {
   /// IMU disagree). Good windows measure <= 0.08; it catches gross failures, not a 10 % scale error
   /// (the parallax gate protects the scale).
   double max_g_norm_error = 0.2;
+  /// The scale's relative standard deviation from the alignment's own residual must be at most
+  /// this (> 0; vi_alignment.h step 4). Good windows measure ~0.002; 0.02 rejects windows whose
+  /// scale the noise decides.
+  double max_scale_rel_sigma = 0.02;
 
   /// Throws std::invalid_argument naming the field, its value and what was expected.
   void validate() const;

@@ -94,6 +94,8 @@ void InitOptions::validate() const {
   if (!(g_norm > 0 && std::isfinite(g_norm))) badOption("g_norm", g_norm, "a finite value > 0 m/s^2");
   if (!(max_g_norm_error >= 0 && std::isfinite(max_g_norm_error)))
     badOption("max_g_norm_error", max_g_norm_error, "a finite value >= 0 m/s^2");
+  if (!(max_scale_rel_sigma > 0 && std::isfinite(max_scale_rel_sigma)))
+    badOption("max_scale_rel_sigma", max_scale_rel_sigma, "a finite value > 0");
 }
 
 InitResult initialize(const std::vector<InitFrame>& frames, const Eigen::Matrix3d& R_body_cam,

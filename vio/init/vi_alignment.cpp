@@ -70,6 +70,22 @@ LinearSystem buildSystem(const std::vector<Preintegration>& pre, const Eigen::Ve
 
 // Least squares with equilibrated columns (the unknowns span m/s, m/s² and a unit-free scale; the
 // columns' norms differ by ~1e4) by column-pivoting QR. false if rank deficient.
+// The standard deviation of unknown `index` of the least-squares solution x: σ̂² (AᵀA)⁻¹ with σ̂²
+// the residual's variance, computed on the equilibrated columns as the solve is.
+double solutionSigma(const LinearSystem& sys, const Eigen::VectorXd& x, int index) {
+  const Eigen::Index m = sys.A.rows(), k = sys.A.cols();
+  if (m <= k) return HUGE_VAL;
+  const double var = (sys.A * x - sys.b).squaredNorm() / double(m - k);
+  Eigen::VectorXd d(k);
+  for (Eigen::Index c = 0; c < k; ++c) d[c] = 1.0 / sys.A.col(c).norm();
+  const Eigen::MatrixXd As = sys.A * d.asDiagonal();
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(As.transpose() * As);
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(k);
+  e[index] = 1;
+  const double c = ldlt.solve(e)[index];
+  return std::isfinite(c) && c >= 0 ? d[index] * std::sqrt(var * c) : HUGE_VAL;
+}
+
 bool solveLeastSquares(const LinearSystem& sys, Eigen::VectorXd* x) {
   Eigen::VectorXd d(sys.A.cols());
   for (int c = 0; c < sys.A.cols(); ++c) {
@@ -176,14 +192,20 @@ ViAlignment alignVisualInertial(const std::vector<InitFrame>& frames,
     }
     g_l = options.g_norm * (g_l + B.transpose() * x.segment<2>(3 * n)).normalized();
   }
-  if (!solveLeastSquares(buildSystem(pre, b_g, R_l_body, p_l_cam, p_body_cam, g_l, Eigen::MatrixXd(3, 0)),
-                         &x)) {
+  const LinearSystem final_sys = buildSystem(pre, b_g, R_l_body, p_l_cam, p_body_cam, g_l, Eigen::MatrixXd(3, 0));
+  if (!solveLeastSquares(final_sys, &x)) {
     out.reason = "gravity refinement: rank-deficient system";
     return out;
   }
   s = x[3 * n];
   if (!(s > 0)) {
     out.reason = "gravity refinement: scale " + fmt(s) + " <= 0";
+    return out;
+  }
+  out.scale_rel_sigma = solutionSigma(final_sys, x, 3 * n) / s;
+  if (!(out.scale_rel_sigma <= options.max_scale_rel_sigma)) {
+    out.reason = "scale uncertain: sigma_s / s = " + fmt(out.scale_rel_sigma) + " > max_scale_rel_sigma " +
+                 fmt(options.max_scale_rel_sigma);
     return out;
   }
   out.scale = s;

@@ -31,6 +31,7 @@ struct ViAlignment {
   Eigen::Vector3d g_l = Eigen::Vector3d::Zero();  ///< gravity in camera l's frame [m/s²], |g_l| = g_norm
   std::vector<Eigen::Vector3d> v_body;            ///< per frame: body velocity in its own axes [m/s]
   double g_norm_linear = 0;                       ///< |g| of the unconstrained linear solve [m/s²]
+  double scale_rel_sigma = 0;                     ///< σ_s / s of step 4
   /// RMS over the frame pairs of |Log(ΔR_ij(b_g)ᵀ R_iᵀ R_j)| [rad], with the pre-integration's own
   /// linearization bias and with the estimated b_g: how well vision and gyro agree.
   double gyro_rms_rad_before = 0, gyro_rms_rad_after = 0;
@@ -51,6 +52,10 @@ struct ViAlignment {
 ///  3. Gravity on its sphere: g = g_norm ĝ + B(ĝ)ᵀ w with the 2-D tangent basis B (vio/geometry
 ///     tangentBasis), the same system in (v, w, s), ĝ <- normalize(g_norm ĝ + Bᵀ w), four times;
 ///     then v and s solved with that g fixed. Reject s <= 0.
+///  4. The scale's own uncertainty: with the final system's residual r (m rows, k unknowns), the
+///     least-squares covariance σ̂² (AᵀA)⁻¹, σ̂² = |r|² / (m - k), gives σ_s; reject
+///     σ_s / s > max_scale_rel_sigma (a window whose motion leaves the scale to the noise: after a
+///     camera dropout one measured 21 % against the 0.2 % of good windows, and was 79 % off).
 ViAlignment alignVisualInertial(const std::vector<InitFrame>& frames,
                                 const std::vector<Eigen::Quaterniond>& q_l_cam,
                                 const std::vector<Eigen::Vector3d>& p_l_cam,
