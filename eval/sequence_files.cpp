@@ -1,4 +1,4 @@
-// Sequence folder lookup, td, the EuRoC state csv (sequence_files.h).
+// Sequence folder lookup, td, T_body_cam, the EuRoC state csv (sequence_files.h).
 #include "eval/sequence_files.h"
 
 #include <yaml-cpp/yaml.h>
@@ -13,6 +13,7 @@
 #include "eval/sequence_truth.h"
 #include "sim/io/euroc.h"
 #include "sim/sequence/config.h"
+#include "sim/sequence/strict_yaml.h"
 
 namespace palsim::eval {
 
@@ -34,21 +35,42 @@ std::optional<std::string> sequenceFolderOf(const std::string& gt_path) {
   return std::nullopt;
 }
 
-std::optional<SequenceTd> sequenceTd(const std::string& seq_dir) {
-  const fs::path dir(seq_dir);
+namespace {
+
+/// DIR/sequence.yaml parsed; std::nullopt when the folder has none. EvalError when unreadable.
+std::optional<YAML::Node> loadSequenceYaml(const fs::path& yaml) {
   std::error_code ec;
-  const fs::path yaml = dir / "sequence.yaml";
-  if (fs::exists(yaml, ec)) {
-    YAML::Node root;
-    try {
-      root = YAML::LoadFile(yaml.string());
-    } catch (const YAML::Exception& e) {
-      throw EvalError(yaml.string() + ": not readable as YAML (" + e.what() + ")");
-    }
+  if (!fs::exists(yaml, ec)) return std::nullopt;
+  try {
+    return YAML::LoadFile(yaml.string());
+  } catch (const YAML::Exception& e) {
+    throw EvalError(yaml.string() + ": not readable as YAML (" + e.what() + ")");
+  }
+}
+
+/// What io::readEurocSequence finds in DIR's calibration files (no IMU, no images needed);
+/// EvalError saying what was being read.
+io::EurocSequence readCalibrationFiles(const std::string& seq_dir, const std::string& what) {
+  io::EurocReadOptions ro;
+  ro.read_imu = false;
+  ro.check_image_files = false;
+  ro.require_images = false;
+  try {
+    return io::readEurocSequence(seq_dir, ro);
+  } catch (const std::exception& e) {
+    throw EvalError("reading " + what + " of " + seq_dir + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+std::optional<SequenceTd> sequenceTd(const std::string& seq_dir) {
+  const fs::path yaml = fs::path(seq_dir) / "sequence.yaml";
+  if (const std::optional<YAML::Node> root = loadSequenceYaml(yaml)) {
     double td_s = sequence::RigConfig().td_s;  // the config's default when the key is absent
     try {
-      if (root.IsMap() && root["rig"] && root["rig"].IsMap() && root["rig"]["td_s"])
-        td_s = root["rig"]["td_s"].as<double>();
+      if (root->IsMap() && (*root)["rig"] && (*root)["rig"].IsMap() && (*root)["rig"]["td_s"])
+        td_s = (*root)["rig"]["td_s"].as<double>();
     } catch (const YAML::Exception&) {
       throw EvalError(yaml.string() + ": key 'rig.td_s': expected a number of seconds");
     }
@@ -56,18 +78,42 @@ std::optional<SequenceTd> sequenceTd(const std::string& seq_dir) {
       throw EvalError(yaml.string() + ": key 'rig.td_s': expected a finite number of seconds");
     return SequenceTd{td_s, yaml.string() + " (rig.td_s)"};
   }
-  io::EurocReadOptions ro;
-  ro.read_imu = false;
-  ro.check_image_files = false;
-  ro.require_images = false;
-  io::EurocSequence seq;
-  try {
-    seq = io::readEurocSequence(seq_dir, ro);
-  } catch (const std::exception& e) {
-    throw EvalError(std::string("reading the camera-IMU offset td of ") + seq_dir + ": " + e.what());
-  }
+  const io::EurocSequence seq = readCalibrationFiles(seq_dir, "the camera-IMU offset td");
   if (seq.td_source.empty()) return std::nullopt;
   return SequenceTd{seq.td_s, seq.td_source};
+}
+
+std::optional<SequenceTBodyCam> sequenceTBodyCam(const std::string& seq_dir) {
+  const fs::path yaml = fs::path(seq_dir) / "sequence.yaml";
+  if (const std::optional<YAML::Node> root = loadSequenceYaml(yaml)) {
+    const YAML::Node& doc = *root;
+    if (doc.IsMap() && doc["rig"] && doc["rig"].IsMap() && doc["rig"]["T_body_cam"]) {
+      Eigen::Matrix4d T;
+      try {
+        sequence::StrictMap rig(doc["rig"], yaml.string(), "rig");
+        rig.get("T_body_cam", &T);
+      } catch (const sequence::ConfigError& e) {
+        throw EvalError(e.what());
+      }
+      const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+      if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0 ||
+          (T.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 0)
+        throw EvalError(yaml.string() +
+                        ": key 'rig.T_body_cam': expected a rigid transform (rotation with det +1, last row "
+                        "0 0 0 1)");
+      SequenceTBodyCam out;
+      out.T_body_cam.linear() = Eigen::Quaterniond(R).normalized().toRotationMatrix();
+      out.T_body_cam.translation() = T.topRightCorner<3, 1>();
+      out.source = yaml.string() + " (rig.T_body_cam)";
+      return out;
+    }
+  }
+  const io::EurocSequence seq = readCalibrationFiles(seq_dir, "the camera-IMU extrinsic T_body_cam");
+  if (seq.T_body_cam_source.empty()) return std::nullopt;
+  SequenceTBodyCam out;
+  out.T_body_cam.matrix() = seq.T_body_cam;
+  out.source = seq.T_body_cam_source;
+  return out;
 }
 
 std::vector<GroundTruthState> readGroundTruthStates(const std::string& path) {

@@ -1,8 +1,9 @@
 // The plain ground-truth files of a sequence folder, read without rebuilding its continuous
 // trajectory (that is SequenceTruth's job): which folder a ground-truth path belongs to, the
 // folder's camera-IMU offset td, and the full EuRoC state file (pose, velocity, biases) with
-// interpolation between its samples. For scores that need the state at the estimator's instants
-// (eval-vio) or only the clock offset (`palsim eval --est-clock camera`).
+// interpolation between its samples, and the camera-IMU extrinsic it was made with. For scores that
+// need the state at the estimator's instants (eval-vio), the clock offset (`palsim eval --est-clock
+// camera`) or the true calibration an online-calibrating estimator converges to.
 //
 // Frames and clocks (DESIGN.md §2): states are T_world_body, v_world, and the IMU's true biases,
 // stamped on the IMU clock. td means t_imu = t_image + td.
@@ -33,6 +34,20 @@ struct SequenceTd {
 /// timeshift_cam_imu or LF-VIO td, through io::readEurocSequence); std::nullopt when the folder
 /// states none (a EuRoC folder without calib/). EvalError naming the file for one that is unreadable.
 std::optional<SequenceTd> sequenceTd(const std::string& seq_dir);
+
+/// A camera-IMU extrinsic and where it came from.
+struct SequenceTBodyCam {
+  Eigen::Isometry3d T_body_cam = Eigen::Isometry3d::Identity();  ///< p_body = T_body_cam * p_cam
+  std::string source;                                            ///< "FILE (key)"
+};
+
+/// T_body_cam of a sequence folder: rig.T_body_cam of DIR/sequence.yaml (16 numbers row-major or 4
+/// rows of 4, a rigid transform; its rotation re-orthonormalized as palsim generate does) when the
+/// key is there, else the calibration's as io::readEurocSequence finds it (mav0/cam0/sensor.yaml
+/// T_BS, Kalibr T_cam_imu inverted, LF-VIO / VINS extrinsics); std::nullopt when no file states one
+/// (readEurocSequence's identity default is not a statement). EvalError naming the file and key for
+/// one that is unreadable or not rigid.
+std::optional<SequenceTBodyCam> sequenceTBodyCam(const std::string& seq_dir);
 
 /// One row of mav0/state_groundtruth_estimate0/data.csv.
 struct GroundTruthState {
