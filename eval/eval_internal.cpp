@@ -23,6 +23,13 @@ std::string shortest(double v) {
   return ec == std::errc() ? std::string(buf, p) : std::string("nan");
 }
 
+std::string fixed(double v, int decimals) {
+  if (std::isnan(v)) return "nan";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
 void writeFileAtomic(const std::string& path, const std::string& content) {
   const std::string tmp = path + ".tmp";
   {

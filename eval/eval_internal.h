@@ -11,6 +11,8 @@ namespace palsim::eval::internal {
 
 /// Shortest decimal that reads back to the same double ("nan" for NaN).
 std::string shortest(double v);
+/// v with `decimals` digits after the point ("%.*f"; "nan" for NaN).
+std::string fixed(double v, int decimals);
 
 /// Writes `content` to path + ".tmp", then renames it to path. Throws EvalError naming the path.
 void writeFileAtomic(const std::string& path, const std::string& content);

@@ -31,6 +31,8 @@ constexpr const char* kFrameColumns[] = {"t_ns",         "t_imu_ns",  "status", 
                                          "features_neg", "landmarks", "ms_frontend", "ms_backend", "ms_total",
                                          "vx",           "vy",        "vz",          "ba_x",       "ba_y",
                                          "ba_z",         "bg_x",      "bg_y",        "bg_z",       "td_s"};
+/// Optional: the frame's estimated T_body_cam (read when all seven are there).
+constexpr const char* kExtrinsicColumns[] = {"ex_px", "ex_py", "ex_pz", "ex_qx", "ex_qy", "ex_qz", "ex_qw"};
 constexpr const char* kInitColumns[] = {"init", "t_ns", "t_imu_ns", "px",   "py",  "pz", "qx",
                                         "qy",   "qz",   "qw",       "vx",   "vy",  "vz", "ba_x",
                                         "ba_y", "ba_z", "bg_x",     "bg_y", "bg_z"};
@@ -101,17 +103,23 @@ void requireIncreasing(const CsvFile& f, const CsvFile::Row& row, const char* na
                           std::to_string(prev) + ", got " + std::to_string(now));
 }
 
-std::string fmt(double v, int prec = 4) {
-  if (std::isnan(v)) return "nan";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", prec, v);
-  return buf;
-}
+std::string fmt(double v, int prec = 4) { return internal::fixed(v, prec); }
 
 std::string fmtG(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
+}
+
+/// The quaternion of four columns (x, y, z, w read in that order), normalised; a located error
+/// naming the columns when its norm is not 1 within 1e-2.
+Eigen::Quaterniond unitQuaternion(const CsvFile& f, const CsvFile::Row& row, const double (&xyzw)[4],
+                                  const std::string& columns) {
+  const Eigen::Quaterniond q(xyzw[3], xyzw[0], xyzw[1], xyzw[2]);
+  if (!(std::abs(q.norm() - 1.0) <= 1e-2))
+    internal::csvFail(f.path, row.line,
+                      "columns '" + columns + "': expected a unit quaternion, got norm " + fmtG(q.norm()));
+  return q.normalized();
 }
 
 double secondsFrom(std::int64_t t0_ns, std::int64_t t_ns) { return static_cast<double>(t_ns - t0_ns) * 1e-9; }
@@ -202,9 +210,27 @@ const char* toString(VioFrameStatus s) {
 // ---------------------------------------------------------------------------------------------
 // Readers.
 
-std::vector<VioFrame> readVioFramesCsv(const std::string& path) {
+std::vector<VioFrame> readVioFramesCsv(const std::string& path, VioFramesColumns* columns) {
   const CsvFile f = internal::readCsvFile(path);
   const std::vector<std::size_t> c = requiredColumns(f, kFrameColumns);
+  VioFramesColumns optional;
+  const std::optional<std::size_t> c_message = f.column("message");
+  optional.message = c_message.has_value();
+  std::vector<std::size_t> c_ex;
+  std::string missing;
+  for (const char* name : kExtrinsicColumns) {
+    if (const std::optional<std::size_t> col = f.column(name))
+      c_ex.push_back(*col);
+    else
+      missing += std::string(missing.empty() ? "" : ",") + name;
+  }
+  optional.extrinsic = missing.empty();
+  if (c_ex.empty())
+    optional.extrinsic_note = "frames.csv has no columns " + joined(kExtrinsicColumns);
+  else if (!optional.extrinsic)
+    optional.extrinsic_note = "frames.csv has only some of the columns " + joined(kExtrinsicColumns) +
+                              " (missing " + missing + "); the extrinsic is not read";
+  if (columns) *columns = optional;
   std::vector<VioFrame> out;
   out.reserve(f.rows.size());
   for (const CsvFile::Row& row : f.rows) {
@@ -214,8 +240,9 @@ std::vector<VioFrame> readVioFramesCsv(const std::string& path) {
     fr.t_imu_ns = internal::csvInt(f, row, c[1], kFrameColumns[1]);
     const std::string& st = row.fields[c[2]];
     bool known = false;
-    for (const VioFrameStatus s : {VioFrameStatus::kInitializing, VioFrameStatus::kInitialized,
-                                   VioFrameStatus::kTracking, VioFrameStatus::kFailed, VioFrameStatus::kSkipped}) {
+    for (const VioFrameStatus s :
+         {VioFrameStatus::kInitializing, VioFrameStatus::kInitialized, VioFrameStatus::kTracking,
+          VioFrameStatus::kFailed, VioFrameStatus::kSkipped}) {
       if (st == toString(s)) {
         fr.status = s;
         known = true;
@@ -224,7 +251,8 @@ std::vector<VioFrame> readVioFramesCsv(const std::string& path) {
     if (!known)
       internal::csvFail(
           path, row.line,
-          "column 'status': expected initializing, initialized, tracking, failed or skipped, got '" + st + "'");
+          "column 'status': expected initializing, initialized, tracking, failed or skipped, got '" + st +
+              "'");
     const std::int64_t kf = internal::csvInt(f, row, c[3], kFrameColumns[3]);
     if (kf != 0 && kf != 1)
       internal::csvFail(path, row.line, "column 'keyframe': expected 0 or 1, got " + row.fields[c[3]]);
@@ -245,6 +273,30 @@ std::vector<VioFrame> readVioFramesCsv(const std::string& path) {
     fr.b_a = {v[3], v[4], v[5]};
     fr.b_g = {v[6], v[7], v[8]};
     fr.td_s = v[9];
+    if (optional.message) {
+      const std::string& m = row.fields[*c_message];
+      if (m.empty())
+        internal::csvFail(path, row.line,
+                          "column 'message': expected a text ('-' when there is none), got an empty field");
+      if (m != "-") fr.message = m;
+    }
+    if (optional.extrinsic) {
+      double e[7];
+      int finite = 0;
+      for (int k = 0; k < 7; ++k) {
+        e[k] = internal::csvNumber(f, row, c_ex[static_cast<std::size_t>(k)], kExtrinsicColumns[k], true);
+        finite += std::isfinite(e[k]) ? 1 : 0;
+      }
+      if (finite == 7) {
+        fr.p_body_cam = {e[0], e[1], e[2]};
+        fr.q_body_cam = unitQuaternion(f, row, {e[3], e[4], e[5], e[6]}, "ex_qx,ex_qy,ex_qz,ex_qw");
+      } else if (finite > 0) {
+        internal::csvFail(path, row.line,
+                          "columns '" + joined(kExtrinsicColumns) +
+                              "': expected 7 numbers (the frame's T_body_cam) or 7 nan (no state), got " +
+                              std::to_string(finite) + " numbers");
+      }
+    }
     if (!out.empty()) {
       requireIncreasing(f, row, "t_ns", out.back().t_ns, fr.t_ns);
       requireIncreasing(f, row, "t_imu_ns", out.back().t_imu_ns, fr.t_imu_ns);
@@ -271,11 +323,7 @@ std::vector<VioInitFrame> readVioInitCsv(const std::string& path) {
     double v[16];
     for (int k = 0; k < 16; ++k) v[k] = internal::csvNumber(f, row, c[3 + k], kInitColumns[3 + k], false);
     r.p_world_body = {v[0], v[1], v[2]};
-    Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);  // columns qx qy qz qw
-    if (!(std::abs(q.norm() - 1.0) <= 1e-2))
-      internal::csvFail(path, row.line,
-                        "columns 'qx,qy,qz,qw': expected a unit quaternion, got norm " + fmtG(q.norm()));
-    r.q_world_body = q.normalized();
+    r.q_world_body = unitQuaternion(f, row, {v[3], v[4], v[5], v[6]}, "qx,qy,qz,qw");
     r.v_world = {v[7], v[8], v[9]};
     r.b_a = {v[10], v[11], v[12]};
     r.b_g = {v[13], v[14], v[15]};
@@ -312,6 +360,12 @@ void VioReportOptions::validate() const {
     bad("min_scale_window_spread_m", "> 0", min_scale_window_spread_m);
   if (!(timing_bin_ms >= 0 && std::isfinite(timing_bin_ms)))
     bad("timing_bin_ms", ">= 0 (0 = automatic)", timing_bin_ms);
+  if (!(td_converged_ms > 0 && std::isfinite(td_converged_ms)))
+    bad("td_converged_ms", "> 0", td_converged_ms);
+  if (!(ex_rot_converged_deg > 0 && std::isfinite(ex_rot_converged_deg)))
+    bad("ex_rot_converged_deg", "> 0", ex_rot_converged_deg);
+  if (!(ex_trans_converged_mm > 0 && std::isfinite(ex_trans_converged_mm)))
+    bad("ex_trans_converged_mm", "> 0", ex_trans_converged_mm);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -399,6 +453,92 @@ VioInitScore scoreInit(const std::vector<VioInitFrame>& rows, const std::vector<
   return s;
 }
 
+/// Whether a frame's estimate (one of its fields, read by `get`) takes more than one value over
+/// the frames that have it.
+template <typename Get>
+bool estimateChanges(const std::vector<VioFrame>& frames, Get get) {
+  const VioFrame* first = nullptr;
+  for (const VioFrame& f : frames) {
+    const auto v = get(f);
+    if (!v) continue;
+    if (!first)
+      first = &f;
+    else if (*v != *get(*first))
+      return true;
+  }
+  return false;
+}
+
+/// The convergence of one per-frame error (see VioCalibConvergence); `note` says why there is none
+/// when no frame has it.
+VioCalibConvergence convergenceOf(const VioRunScore& s, double VioFrameScore::*err, double threshold,
+                                  bool estimated, const std::string& note) {
+  VioCalibConvergence c;
+  c.threshold = threshold;
+  c.estimated = estimated;
+  std::optional<std::size_t> last_above;  // the last frame whose |error| is not below the threshold
+  std::optional<std::size_t> first;
+  for (std::size_t k = 0; k < s.frame_scores.size(); ++k) {
+    const double e = s.frame_scores[k].*err;
+    if (!std::isfinite(e)) continue;
+    if (!first) first = k;
+    ++c.frames;
+    c.final_err = e;
+    c.max_abs_err = std::isnan(c.max_abs_err) ? std::abs(e) : std::max(c.max_abs_err, std::abs(e));
+    if (!(std::abs(e) < threshold)) last_above = k;
+  }
+  if (c.frames == 0) {
+    c.note = note;
+    return c;
+  }
+  c.available = true;
+  // The first frame with an error after the last one above the threshold.
+  std::optional<std::size_t> from = last_above ? std::nullopt : first;
+  if (last_above)
+    for (std::size_t k = *last_above + 1; k < s.frame_scores.size() && !from; ++k)
+      if (std::isfinite(s.frame_scores[k].*err)) from = k;
+  if (from) c.converged_s = secondsFrom(s.t0_ns, s.frames[*from].t_imu_ns);
+  return c;
+}
+
+/// est.tum split at the failed frames (a pose at a failure's instant belongs to the segment that
+/// failure ends), each segment evaluated on its own.
+std::vector<VioSegment> segmentsOf(const tj::PoseList& gt, const tj::PoseList& est,
+                                   const std::vector<VioFailure>& failures, const tj::EvalOptions& o) {
+  std::vector<std::int64_t> t_fail;
+  for (const VioFailure& f : failures) t_fail.push_back(f.t_imu_ns);
+  auto segmentOf = [&](const tj::TimedPose& p) {
+    return static_cast<std::size_t>(
+        std::lower_bound(t_fail.begin(), t_fail.end(), p.t_ns + o.est_time_offset_ns) - t_fail.begin());
+  };
+  std::vector<VioSegment> out;
+  for (std::size_t b = 0; b < est.size();) {
+    const std::size_t k = segmentOf(est[b]);
+    std::size_t e = b;
+    while (e < est.size() && segmentOf(est[e]) == k) ++e;
+    VioSegment seg;
+    seg.first_pose = b;
+    seg.poses = e - b;
+    seg.t_start_ns = est[b].t_ns + o.est_time_offset_ns;
+    seg.t_end_ns = est[e - 1].t_ns + o.est_time_offset_ns;
+    if (k < t_fail.size()) seg.ended_by = k;
+    const tj::PoseList part(est.begin() + static_cast<std::ptrdiff_t>(b),
+                            est.begin() + static_cast<std::ptrdiff_t>(e));
+    try {
+      const tj::EvalResult r = tj::evaluate(gt, part, o);
+      seg.ate_available = true;
+      seg.matched = r.matches.size();
+      seg.length_m = r.matched_gt_path_length_m;
+      seg.ate_m = r.ate_m;
+    } catch (const tj::TrajectoryError& err) {
+      seg.note = err.what();
+    }
+    out.push_back(seg);
+    b = e;
+  }
+  return out;
+}
+
 }  // namespace
 
 VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir,
@@ -435,6 +575,7 @@ VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir,
   s.gt_states = states.size();
   s.first_motion_ns = firstMotion(states, options);
   s.td_true = sequenceTd(seq_dir);
+  s.T_body_cam_true = sequenceTBodyCam(seq_dir);
 
   // Run files (read all before scoring: a bad file fails early).
   s.est_path = (run / options.est_file).string();
@@ -452,7 +593,7 @@ VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir,
   s.est_poses = est.size();
   s.frames_path = (run / "frames.csv").string();
   if (fs::exists(s.frames_path, ec)) {
-    s.frames = readVioFramesCsv(s.frames_path);
+    s.frames = readVioFramesCsv(s.frames_path, &s.columns);
     s.frames_available = true;
   } else {
     s.frames_note = "not available: " + s.frames_path + " not found";
@@ -526,6 +667,12 @@ VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir,
         if (f.b_g.allFinite()) fs_.bg_err_radps = (f.b_g - g->b_g).norm();
         if (f.b_a.allFinite()) fs_.ba_err_mps2 = (f.b_a - g->b_a).norm();
       }
+      if (s.td_true && std::isfinite(f.td_s)) fs_.td_err_ms = (f.td_s - s.td_true->td_s) * 1e3;
+      if (s.T_body_cam_true && f.p_body_cam.allFinite()) {
+        const Eigen::Isometry3d& T = s.T_body_cam_true->T_body_cam;
+        fs_.ex_rot_err_deg = Eigen::Quaterniond(T.linear()).angularDistance(f.q_body_cam) * kRadToDeg;
+        fs_.ex_trans_err_mm = (f.p_body_cam - T.translation()).norm() * 1e3;
+      }
       vel.push_back(fs_.velocity_err_mps);
       bg.push_back(fs_.bg_err_radps);
       ba.push_back(fs_.ba_err_mps2);
@@ -553,6 +700,62 @@ VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir,
     s.ms_frontend = timingOf(s.frames, &VioFrame::ms_frontend);
     s.ms_backend = timingOf(s.frames, &VioFrame::ms_backend);
     s.ms_total = timingOf(s.frames, &VioFrame::ms_total);
+
+    // Failures and the initializations after them.
+    std::optional<std::size_t> pending;  // the last failure since the previous initialization
+    for (std::size_t k = 0; k < s.frames.size(); ++k) {
+      const VioFrame& f = s.frames[k];
+      if (f.status == VioFrameStatus::kFailed) {
+        pending = s.failure_events.size();
+        s.failure_events.push_back({k, f.t_imu_ns, f.message});
+      } else if (f.status == VioFrameStatus::kInitialized) {
+        VioInitEvent e;
+        e.frame = k;
+        e.t_imu_ns = f.t_imu_ns;
+        if (pending) {
+          e.after_failure = pending;
+          e.since_failure_s = secondsFrom(s.failure_events[*pending].t_imu_ns, f.t_imu_ns);
+        }
+        pending.reset();
+        s.init_events.push_back(e);
+      }
+    }
+
+    // Online calibration.
+    s.td_convergence = convergenceOf(
+        s, &VioFrameScore::td_err_ms, options.td_converged_ms,
+        estimateChanges(
+            s.frames,
+            [](const VioFrame& f) { return std::isfinite(f.td_s) ? std::optional(f.td_s) : std::nullopt; }),
+        s.td_true ? "no frame has a td estimate" : "the sequence states no td");
+    const std::string ex_note = !s.columns.extrinsic ? s.columns.extrinsic_note
+                                : !s.T_body_cam_true ? "the sequence states no T_body_cam"
+                                                     : "no frame has a T_body_cam estimate";
+    s.ex_rot_convergence = convergenceOf(
+        s, &VioFrameScore::ex_rot_err_deg, options.ex_rot_converged_deg,
+        estimateChanges(s.frames,
+                        [](const VioFrame& f) {
+                          return f.p_body_cam.allFinite() ? std::optional(f.q_body_cam.coeffs().eval())
+                                                          : std::nullopt;
+                        }),
+        ex_note);
+    s.ex_trans_convergence = convergenceOf(
+        s, &VioFrameScore::ex_trans_err_mm, options.ex_trans_converged_mm,
+        estimateChanges(s.frames,
+                        [](const VioFrame& f) {
+                          return f.p_body_cam.allFinite() ? std::optional(f.p_body_cam) : std::nullopt;
+                        }),
+        ex_note);
+  }
+
+  // Segments: est.tum between failures, each aligned on its own.
+  if (!s.frames_available) {
+    s.segments_note = "not available: without frames.csv the failures are not known";
+  } else if (est.empty()) {
+    s.segments_note = "not available: " + s.est_path + " has no poses";
+  } else {
+    s.segments = segmentsOf(gt, est, s.failure_events, options.trajectory);
+    s.segments_available = true;
   }
 
   // Initializations.
@@ -595,6 +798,18 @@ std::vector<std::pair<std::string, double>> summaryValues(const VioRunScore& s) 
       {"grav_err_rmse_deg", s.gravity_err_deg_stats.count > 0 ? s.gravity_err_deg_stats.rmse : kNaN},
       {"scale_drift_pct", s.scale_drift_max_abs_pct},
       {"ms_total_mean", s.ms_total.mean},
+  };
+}
+
+/// The online calibration's keys of the JSON summary (after summaryValues; see toJson in the header).
+std::vector<std::pair<std::string, double>> calibrationSummaryValues(const VioRunScore& s) {
+  return {
+      {"td_err_final_ms", s.td_convergence.final_err},
+      {"td_converged_s", s.td_convergence.converged_s},
+      {"ex_rot_err_final_deg", s.ex_rot_convergence.final_err},
+      {"ex_rot_converged_s", s.ex_rot_convergence.converged_s},
+      {"ex_trans_err_final_mm", s.ex_trans_convergence.final_err},
+      {"ex_trans_converged_s", s.ex_trans_convergence.converged_s},
   };
 }
 
@@ -698,6 +913,24 @@ std::string VioRunScore::table() const {
            td_true->td_s, td_true->source.c_str(), fmt((td_final_s - td_true->td_s) * 1e3, 3).c_str());
     else
       line("  %-26s %s s (the sequence states no td)", "td estimate (last)", fmt(td_final_s, 6).c_str());
+    auto calib_line = [&](const char* name, const VioCalibConvergence& c, const char* unit, int prec) {
+      if (!c.available) {
+        line("  %-26s not available: %s", name, c.note.c_str());
+        return;
+      }
+      char thr[32], final_err[48];
+      std::snprintf(thr, sizeof thr, "%g %s", c.threshold, unit);
+      std::snprintf(final_err, sizeof final_err, "%+.*f", prec, c.final_err);
+      const std::string conv = std::isnan(c.converged_s)
+                                   ? std::string("not below ") + thr + " at the end"
+                                   : std::string("below ") + thr + " from " + fmt(c.converged_s, 3) + " s on";
+      line("  %-26s final %s %s, max |err| %s %s; %s; %s (%zu frames)", name, final_err, unit,
+           fmt(c.max_abs_err, prec).c_str(), unit, conv.c_str(),
+           c.estimated ? "estimated online" : "held fixed", c.frames);
+    };
+    calib_line("td error", td_convergence, "ms", 3);
+    calib_line("extrinsic rotation error", ex_rot_convergence, "deg", 4);
+    calib_line("extrinsic translation err.", ex_trans_convergence, "mm", 2);
     line("  %-26s features %.1f, landmarks %.1f; negative plane %s %% of the features", "per frame (mean)",
          features_mean, landmarks_mean, fmt(negative_plane_pct, 2).c_str());
     line("  time per frame [ms]        mean    median   p99      max");
@@ -706,6 +939,46 @@ std::string VioRunScore::table() const {
                                    {"total", &ms_total}})
       line("    %-22s %8s %8s %8s %8s", name, fmt(ts->mean, 2).c_str(), fmt(ts->median, 2).c_str(),
            fmt(ts->p99, 2).c_str(), fmt(ts->max, 2).c_str());
+  }
+
+  t += "\nfailures and segments (frames.csv; est.tum split at the failures)\n";
+  if (!frames_available) {
+    t += "  " + frames_note + "\n";
+  } else {
+    if (failure_events.empty()) {
+      t += "  failures: none\n";
+    } else {
+      t += "  failure   at [s]    frame  reason\n";
+      for (std::size_t k = 0; k < failure_events.size(); ++k)
+        line("  %7zu %8.3f %8zu  %s", k, at(failure_events[k].t_imu_ns), failure_events[k].frame,
+             failure_events[k].message.empty() ? "(not stated)" : failure_events[k].message.c_str());
+    }
+    if (init_events.empty()) {
+      t += "  initializations: none\n";
+    } else {
+      t += "  init      at [s]    frame  after failure  after [s]\n";
+      for (std::size_t k = 0; k < init_events.size(); ++k) {
+        const VioInitEvent& e = init_events[k];
+        line("  %4zu %11.3f %8zu %14s %10s", k, at(e.t_imu_ns), e.frame,
+             e.after_failure ? std::to_string(*e.after_failure).c_str() : "-",
+             fmt(e.since_failure_s, 3).c_str());
+      }
+    }
+  }
+  if (!segments_available) {
+    t += "  segments " + segments_note + "\n";
+  } else {
+    line("  segments, each aligned on its own (%s; the global ATE above aligns the whole run once)",
+         tj::alignmentName(options.trajectory.align).c_str());
+    t += "  segment from [s]  to [s]  poses  matched  length [m]  ATE rmse [m]  ATE max [m]  ends at\n";
+    for (std::size_t k = 0; k < segments.size(); ++k) {
+      const VioSegment& g = segments[k];
+      const std::string ends = g.ended_by ? "failure " + std::to_string(*g.ended_by) : std::string("the end");
+      line("  %7zu %9.3f %8.3f %6zu %8zu %11s %13s %12s  %s", k, at(g.t_start_ns), at(g.t_end_ns), g.poses,
+           g.matched, fmt(g.length_m, 3).c_str(), g.ate_available ? fmt(g.ate_m.rmse, 5).c_str() : "nan",
+           g.ate_available ? fmt(g.ate_m.max, 5).c_str() : "nan", ends.c_str());
+      if (!g.note.empty()) line("          (segment %zu: %s)", k, g.note.c_str());
+    }
   }
   return t;
 }
@@ -725,9 +998,13 @@ nlohmann::ordered_json VioRunScore::toJson() const {
                   {"motion_rate_radps", options.motion_rate_radps},
                   {"min_window_spread_m", options.min_window_spread_m},
                   {"scale_window_s", options.scale_window_s},
-                  {"min_scale_window_spread_m", options.min_scale_window_spread_m}};
+                  {"min_scale_window_spread_m", options.min_scale_window_spread_m},
+                  {"td_converged_ms", options.td_converged_ms},
+                  {"ex_rot_converged_deg", options.ex_rot_converged_deg},
+                  {"ex_trans_converged_mm", options.ex_trans_converged_mm}};
   J summary = J::object();
   for (const auto& [key, value] : summaryValues(*this)) summary[key] = value;
+  for (const auto& [key, value] : calibrationSummaryValues(*this)) summary[key] = value;
   j["summary"] = summary;
   j["ground_truth"] = {{"poses_file", gt_path},
                        {"poses", gt_poses},
@@ -801,18 +1078,81 @@ nlohmann::ordered_json VioRunScore::toJson() const {
   }
   j["frames"] = fr;
 
+  auto convergence_json = [&](const VioCalibConvergence& c, const char* unit) {
+    J o = {{"available", c.available}, {"unit", unit}};
+    if (!c.available) {
+      o["note"] = c.note;
+      return o;
+    }
+    o.update(J{{"estimated", c.estimated},
+               {"frames", c.frames},
+               {"final_err", c.final_err},
+               {"max_abs_err", c.max_abs_err},
+               {"threshold", c.threshold},
+               {"converged_s", c.converged_s}});
+    return o;
+  };
+  J truth_ex = nullptr;
+  if (T_body_cam_true) {
+    const Eigen::Quaterniond q(T_body_cam_true->T_body_cam.linear());
+    const Eigen::Vector3d& p = T_body_cam_true->T_body_cam.translation();
+    truth_ex = {{"p_body_cam", {p.x(), p.y(), p.z()}},
+                {"q_body_cam_xyzw", {q.x(), q.y(), q.z(), q.w()}},
+                {"source", T_body_cam_true->source}};
+  }
+  j["online_calibration"] = {{"td", convergence_json(td_convergence, "ms")},
+                             {"ex_rotation", convergence_json(ex_rot_convergence, "deg")},
+                             {"ex_translation", convergence_json(ex_trans_convergence, "mm")},
+                             {"T_body_cam_true", truth_ex},
+                             {"frames_have_extrinsic", columns.extrinsic},
+                             {"frames_have_message", columns.message}};
+
+  J failures_json = J::array(), inits_json = J::array(), segments_json = J::array();
+  for (const VioFailure& f : failure_events)
+    failures_json.push_back({{"t_s", at(f.t_imu_ns)}, {"frame", f.frame}, {"message", f.message}});
+  for (const VioInitEvent& e : init_events)
+    inits_json.push_back({{"t_s", at(e.t_imu_ns)},
+                          {"frame", e.frame},
+                          {"after_failure", e.after_failure ? J(*e.after_failure) : J(nullptr)},
+                          {"since_failure_s", e.since_failure_s}});
+  for (const VioSegment& g : segments) {
+    J seg = {{"t_start_s", at(g.t_start_ns)},
+             {"t_end_s", at(g.t_end_ns)},
+             {"first_pose", g.first_pose},
+             {"poses", g.poses},
+             {"ended_by_failure", g.ended_by ? J(*g.ended_by) : J(nullptr)},
+             {"ate_available", g.ate_available},
+             {"matched", g.matched},
+             {"length_m", g.length_m},
+             {"ate_m", statsJson(g.ate_m)}};
+    if (!g.note.empty()) seg["note"] = g.note;
+    segments_json.push_back(seg);
+  }
+  j["failures"] = {
+      {"available", frames_available}, {"failures", failures_json}, {"initializations", inits_json}};
+  J segs = {{"available", segments_available}, {"alignment", tj::alignmentName(options.trajectory.align)}};
+  if (!segments_available) segs["note"] = segments_note;
+  segs["segments"] = segments_json;
+  j["segments"] = segs;
+
   // Series for plotting elsewhere: per frame and per pose, seconds from t0.
   J series_frames = {{"t_s", J::array()},
                      {"status", J::array()},
                      {"velocity_err_mps", J::array()},
                      {"bg_err_radps", J::array()},
-                     {"ba_err_mps2", J::array()}};
+                     {"ba_err_mps2", J::array()},
+                     {"td_err_ms", J::array()},
+                     {"ex_rot_err_deg", J::array()},
+                     {"ex_trans_err_mm", J::array()}};
   for (std::size_t k = 0; k < frames.size() && k < frame_scores.size(); ++k) {
     series_frames["t_s"].push_back(at(frames[k].t_imu_ns));
     series_frames["status"].push_back(toString(frames[k].status));
     series_frames["velocity_err_mps"].push_back(frame_scores[k].velocity_err_mps);
     series_frames["bg_err_radps"].push_back(frame_scores[k].bg_err_radps);
     series_frames["ba_err_mps2"].push_back(frame_scores[k].ba_err_mps2);
+    series_frames["td_err_ms"].push_back(frame_scores[k].td_err_ms);
+    series_frames["ex_rot_err_deg"].push_back(frame_scores[k].ex_rot_err_deg);
+    series_frames["ex_trans_err_mm"].push_back(frame_scores[k].ex_trans_err_mm);
   }
   J series_poses = {{"t_s", J::array()}, {"gravity_err_deg", gravity_err_deg}};
   for (const std::int64_t t : pose_t_ns) series_poses["t_s"].push_back(at(t));

@@ -170,6 +170,71 @@ std::string featuresPng(const VioRunScore& s, double t_end, const Events& ev) {
   return encodePng(img, "features.png");
 }
 
+/// Whether online.png would show anything: td or T_body_cam moves, or differs from the truth by
+/// more than 1/1000 of its convergence threshold (below that every curve is flat on its axis).
+bool onlineShowsSomething(const VioRunScore& s) {
+  for (const VioCalibConvergence* c : {&s.td_convergence, &s.ex_rot_convergence, &s.ex_trans_convergence})
+    if (c->estimated || (c->available && c->max_abs_err > 1e-3 * c->threshold)) return true;
+  return false;
+}
+
+/// Why online.png is not drawn (onlineShowsSomething is false).
+std::string onlineLeftOutReason(const VioRunScore& s) {
+  auto part = [](const char* name, const VioCalibConvergence& c, const char* unit) {
+    if (!c.available) return std::string(name) + ": " + c.note;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%s held fixed, %.3g %s from the truth", name, c.max_abs_err, unit);
+    return std::string(buf);
+  };
+  std::string why = "nothing to show: " + part("td", s.td_convergence, "ms") + "; ";
+  if (s.ex_rot_convergence.available)
+    why += part("T_body_cam rotation", s.ex_rot_convergence, "deg") + ", " +
+           part("translation", s.ex_trans_convergence, "mm");
+  else
+    why += part("T_body_cam", s.ex_rot_convergence, "");
+  return why + " (drawn when an estimate moves or is off by more than 1/1000 of its convergence threshold)";
+}
+
+std::string onlinePng(const VioRunScore& s, double t_end, const Events& ev) {
+  const bool ex = s.ex_rot_convergence.available;
+  std::vector<cv::Rect> areas;
+  cv::Mat img = panelsImage(
+      ex ? 3 : 1, 240,
+      ex ? "online calibration: td, and the errors of the extrinsic T_body_cam"
+         : "online calibration: td (the extrinsic is not available: " + s.ex_rot_convergence.note + ")",
+      &areas);
+  Curve td_true{{}, {}, kLightBlue, 4, s.td_true ? "true td" : ""};
+  Curve td_est{{}, {}, kEstColor, 1, "td estimate"};
+  Curve rot{{}, {}, kEstColor, 1, "angle of q_true^-1 q_est"};
+  Curve trans{{}, {}, kEstColor, 1, "|p_est - p_true|"};
+  for (std::size_t k = 0; k < s.frames.size(); ++k) {
+    const double t = secondsFrom(s.t0_ns, s.frames[k].t_imu_ns);
+    td_est.x.push_back(t);
+    td_est.y.push_back(s.frames[k].td_s * 1e3);
+    rot.x.push_back(t);
+    rot.y.push_back(s.frame_scores[k].ex_rot_err_deg);
+    trans.x.push_back(t);
+    trans.y.push_back(s.frame_scores[k].ex_trans_err_mm);
+  }
+  if (s.td_true) {
+    td_true.x = {0.0, t_end};
+    td_true.y = {s.td_true->td_s * 1e3, s.td_true->td_s * 1e3};
+  }
+  timePanel(img, areas[0], t_end, {td_true, td_est}, "td [ms]", ev, 2 * s.options.td_converged_ms, false);
+  if (ex) {
+    auto threshold = [&](double v, const char* unit) {
+      char label[64];
+      std::snprintf(label, sizeof label, "%g %s (converged below)", v, unit);
+      return Curve{{0.0, t_end}, {v, v}, kGrid, 2, label};
+    };
+    timePanel(img, areas[1], t_end, {threshold(s.options.ex_rot_converged_deg, "deg"), rot},
+              "rotation error [deg]", ev, 2 * s.options.ex_rot_converged_deg, true);
+    timePanel(img, areas[2], t_end, {threshold(s.options.ex_trans_converged_mm, "mm"), trans},
+              "translation error [mm]", ev, 2 * s.options.ex_trans_converged_mm, true);
+  }
+  return encodePng(img, "online.png");
+}
+
 std::string timingPng(const VioRunScore& s) {
   std::vector<double> ms;
   for (const VioFrame& f : s.frames)
@@ -240,12 +305,66 @@ std::string htmlEscape(const std::string& s) {
   return out;
 }
 
+/// index.html's "Failures and segments": a table of the failures (with the re-initialization
+/// after each) and one of the segments; "none" when there were none.
+std::string failuresHtml(const VioRunScore& s) {
+  auto row = [](const std::vector<std::string>& cells, const char* tag) {
+    std::string r = "<tr>";
+    for (const std::string& c : cells) r += std::string("<") + tag + ">" + htmlEscape(c) + "</" + tag + ">";
+    return r + "</tr>\n";
+  };
+  auto at = [&](std::int64_t t_ns) { return internal::fixed(secondsFrom(s.t0_ns, t_ns), 3); };
+  std::string h = "<h2 id=\"failures\">Failures and segments</h2>\n<h3>Failures</h3>\n";
+  if (!s.frames_available) {
+    h += "<p>" + htmlEscape(s.frames_note) + "</p>\n";
+  } else if (s.failure_events.empty()) {
+    h += "<p>none</p>\n";
+  } else {
+    h += "<table>\n" + row({"#", "t [s]", "frame", "reason", "re-initialized at [s]", "after [s]"}, "th");
+    for (std::size_t k = 0; k < s.failure_events.size(); ++k) {
+      const VioFailure& f = s.failure_events[k];
+      std::string reinit = "never", after = "";
+      for (const VioInitEvent& e : s.init_events)
+        if (e.after_failure == k) reinit = at(e.t_imu_ns), after = internal::fixed(e.since_failure_s, 3);
+      h += row({std::to_string(k), at(f.t_imu_ns), std::to_string(f.frame),
+                f.message.empty() ? "(not stated)" : f.message, reinit, after},
+               "td");
+    }
+    h += "</table>\n";
+  }
+  h += "<h3>Segments</h3>\n";
+  if (!s.segments_available) {
+    h += "<p>" + htmlEscape(s.segments_note) + "</p>\n";
+  } else if (s.segments.empty()) {
+    h += "<p>none</p>\n";
+  } else {
+    h += "<p>" + htmlEscape(s.est_path) +
+         " split at the failures. Each segment's ATE comes from an alignment (" +
+         trajectories::alignmentName(s.options.trajectory.align) +
+         ") of that segment alone; the global ATE above aligns the whole run once.</p>\n<table>\n" +
+         row({"#", "from [s]", "to [s]", "poses", "length [m]", "ATE rmse [m]", "ATE max [m]", "ends at"},
+             "th");
+    for (std::size_t k = 0; k < s.segments.size(); ++k) {
+      const VioSegment& g = s.segments[k];
+      h += row({std::to_string(k), at(g.t_start_ns), at(g.t_end_ns), std::to_string(g.poses),
+                internal::fixed(g.length_m, 3),
+                g.ate_available ? internal::fixed(g.ate_m.rmse, 5) : "nan (" + g.note + ")",
+                g.ate_available ? internal::fixed(g.ate_m.max, 5) : "nan",
+                g.ended_by ? "failure " + std::to_string(*g.ended_by) : "the end of the run"},
+               "td");
+    }
+    h += "</table>\n";
+  }
+  return h;
+}
+
 std::string indexHtml(const VioRunScore& s, const std::vector<std::pair<std::string, std::string>>& pictures,
                       const std::vector<std::pair<std::string, std::string>>& missing) {
   std::string h =
       "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>VIO report: " + htmlEscape(s.run_dir) +
       "</title>\n<style>body{font-family:sans-serif;margin:2em;max-width:1100px}pre{background:#f6f6f6;"
-      "padding:1em;overflow-x:auto}img{max-width:100%;border:1px solid #ddd}</style></head><body>\n";
+      "padding:1em;overflow-x:auto}img{max-width:100%;border:1px solid #ddd}table{border-collapse:collapse}"
+      "td,th{border:1px solid #ddd;padding:2px 8px}</style></head><body>\n";
   h += "<h1>VIO run against exact ground truth</h1>\n<p>run <code>" + htmlEscape(s.run_dir) +
        "</code>, sequence <code>" + htmlEscape(s.seq_dir) +
        "</code>. Every number: <a href=\"report.json\">report.json</a>.</p>\n";
@@ -254,6 +373,7 @@ std::string indexHtml(const VioRunScore& s, const std::vector<std::pair<std::str
     h += "<li><a href=\"#" + file + "\">" + htmlEscape(caption) + "</a> (" + file + ")</li>\n";
   for (const auto& [what, why] : missing) h += "<li>" + htmlEscape(what) + ": " + htmlEscape(why) + "</li>\n";
   h += "</ul>\n<h2>Table</h2>\n<pre>" + htmlEscape(s.table()) + "</pre>\n";
+  h += failuresHtml(s);
   for (const auto& [file, caption] : pictures)
     h += "<h2 id=\"" + file + "\">" + htmlEscape(caption) + "</h2>\n<p><a href=\"" + file + "\"><img src=\"" +
          file + "\" alt=\"" + htmlEscape(caption) + "\"></a></p>\n";
@@ -311,6 +431,12 @@ void writeVioReport(const VioRunScore& s, const std::string& out_dir) {
     pictures.emplace_back("features.png", "features, landmarks and the negative-plane share");
     files.emplace_back("timing.png", timingPng(s));
     pictures.emplace_back("timing.png", "time per frame");
+  }
+  if (s.frames_available && !s.frames.empty() && onlineShowsSomething(s)) {
+    files.emplace_back("online.png", onlinePng(s, t_end, ev));
+    pictures.emplace_back("online.png", "online calibration: td and the extrinsic against the truth");
+  } else if (s.frames_available && !s.frames.empty()) {
+    missing.emplace_back("online calibration (online.png)", onlineLeftOutReason(s));
   }
   if (!s.init_available || s.inits.empty()) missing.emplace_back("initialization scores", s.init_note);
   files.emplace_back("report.json", s.toJson().dump(2) + "\n");
