@@ -1,8 +1,9 @@
 // Known-answer tests of the VIO ground-truth report (eval/vio_report.h): run folders made from an
 // analytic truth with known perturbations (a yaw + translation offset, a 3 % scale, a 2° roll, a
-// bias offset, an initialization 0.3 s after the first motion, a failure and re-initialization),
-// every score checked against its construction; bad run files give located errors; the report
-// folder is written completely or not at all.
+// bias offset, an initialization 0.3 s after the first motion, failures and re-initializations with
+// segments whose own ATE is known in closed form, td and T_body_cam errors decaying on a known
+// curve), every score checked against its construction; bad run files give located errors; the
+// report folder is written completely or not at all.
 #include "eval/vio_report.h"
 
 #include <gtest/gtest.h>
@@ -11,11 +12,15 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tests/eval/synthetic_vio_run.h"
 #include "tests/test_files.h"
@@ -223,8 +228,10 @@ TEST_F(VioReport, AWindowAtRestHasNoScaleAndTakesItsYawFromTheOrientation) {
 
 TEST_F(VioReport, FailureAndReinitialization) {
   RunSpec r = spec();
-  r.fail_ns = frameAfterMotion(10.3);
-  r.reinit_ns = *r.fail_ns + 1'000'000'000;
+  RunSpec::Restart x;
+  x.fail_ns = frameAfterMotion(10.3);
+  x.reinit_ns = x.fail_ns + 1'000'000'000;
+  r.restarts = {x};
   const VioRunScore s = score(r, "fail");
   EXPECT_EQ(s.failures, 1u);
   EXPECT_EQ(s.initializations, 2u);
@@ -234,7 +241,7 @@ TEST_F(VioReport, FailureAndReinitialization) {
   EXPECT_NEAR(s.inits[1].time_to_init_s, 11.3, 1e-12);
   EXPECT_LT(s.inits[1].velocity_err_rms_mps, 1e-9);
   // No pose between the failure and the re-initialization.
-  for (const std::int64_t t : s.pose_t_ns) EXPECT_FALSE(t >= *r.fail_ns && t < r.reinit_ns) << t;
+  for (const std::int64_t t : s.pose_t_ns) EXPECT_FALSE(t >= x.fail_ns && t < x.reinit_ns) << t;
   const std::string line = s.summaryLine();
   EXPECT_NE(line.find(" inits=2 failures=1 "), std::string::npos) << line;
   EXPECT_NE(s.table().find("failed       at"), std::string::npos) << s.table();
@@ -275,12 +282,19 @@ TEST_F(VioReport, SummaryLineExtendsTheEvalLineAndMatchesTheJson) {
       "scale_err_pct", "init_vel_err_mps", "init_bg_err_radps", "init_ba_err_mps2", "inits",
       "failures",      "vel_err_mps",      "grav_err_rmse_deg", "scale_drift_pct",  "ms_total_mean"};
   EXPECT_EQ(keys, expected);
+  // The JSON summary: the line's keys, then the online calibration's.
+  std::vector<std::string> json_keys = expected;
+  for (const char* key : {"td_err_final_ms", "td_converged_s", "ex_rot_err_final_deg", "ex_rot_converged_s",
+                          "ex_trans_err_final_mm", "ex_trans_converged_s"})
+    json_keys.push_back(key);
   const nlohmann::ordered_json j = s.toJson();
   std::size_t k = 0;
   for (const auto& [key, value] : j.at("summary").items()) {
-    ASSERT_LT(k, expected.size());
-    EXPECT_EQ(key, expected[k++]);
+    ASSERT_LT(k, json_keys.size());
+    EXPECT_EQ(key, json_keys[k++]);
   }
+  EXPECT_EQ(k, json_keys.size());
+  EXPECT_NEAR(j.at("summary").at("td_err_final_ms").get<double>(), 0.5, 1e-9);
   EXPECT_EQ(j.at("summary").at("ATE_m").get<double>(), s.trajectory.ate_m.rmse);
   EXPECT_EQ(j.at("initialization").at("inits").size(), 1u);
   EXPECT_EQ(j.at("frames").at("frames").get<std::size_t>(), s.frames.size());
@@ -500,6 +514,407 @@ TEST_F(VioReport, ReportFolderIsWrittenWholeOrNotAtAll) {
   EXPECT_FALSE(fs::exists(run("file") + "/report"));
 }
 
+/// The text of a file.
+std::string slurp(const fs::path& file) {
+  std::ifstream in(file);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+/// Index of a frame instant in SyntheticRun::frameTimes().
+std::size_t frameIndex(std::int64_t t_ns) {
+  const std::vector<std::int64_t> times = SyntheticRun::frameTimes();
+  const auto it = std::find(times.begin(), times.end(), t_ns);
+  EXPECT_NE(it, times.end()) << t_ns << " is not a frame instant";
+  return static_cast<std::size_t>(it - times.begin());
+}
+
+TEST_F(VioReport, FramesCsvReadsWithAndWithoutTheOptionalColumns) {
+  const RunSpec old = spec();
+  RunSpec extended = spec();
+  extended.write_message = true;
+  extended.write_extrinsic = true;
+  const VioRunScore a = score(old, "old");
+  const VioRunScore b = score(extended, "extended");
+  // Without them: no message, no extrinsic, and why.
+  EXPECT_FALSE(a.columns.message);
+  EXPECT_FALSE(a.columns.extrinsic);
+  EXPECT_EQ(a.columns.extrinsic_note, "frames.csv has no columns ex_px,ex_py,ex_pz,ex_qx,ex_qy,ex_qz,ex_qw");
+  EXPECT_FALSE(a.ex_rot_convergence.available);
+  EXPECT_EQ(a.ex_rot_convergence.note, a.columns.extrinsic_note);
+  for (const VioFrame& f : a.frames) {
+    EXPECT_TRUE(f.message.empty());
+    EXPECT_TRUE(std::isnan(f.p_body_cam.x()));
+  }
+  // With them: "-" is empty, ex_* is the frame's T_body_cam (nan without a state).
+  EXPECT_TRUE(b.columns.message);
+  EXPECT_TRUE(b.columns.extrinsic);
+  ASSERT_EQ(a.frames.size(), b.frames.size());
+  const Eigen::Isometry3d T = SyntheticTruth::bodyCam();
+  for (std::size_t k = 0; k < b.frames.size(); ++k) {
+    const VioFrame& f = b.frames[k];
+    const bool state = f.status == VioFrameStatus::kInitialized || f.status == VioFrameStatus::kTracking;
+    EXPECT_EQ(f.message, state ? "" : "no parallax") << k;
+    if (state) {
+      EXPECT_LT((f.p_body_cam - T.translation()).norm(), 1e-15) << k;
+      EXPECT_LT(f.q_body_cam.angularDistance(Eigen::Quaterniond(T.linear())), 1e-14) << k;
+    } else {
+      EXPECT_TRUE(std::isnan(f.p_body_cam.x()) && std::isnan(f.q_body_cam.w())) << k;
+    }
+    // Every documented column reads as before.
+    EXPECT_EQ(f.t_imu_ns, a.frames[k].t_imu_ns);
+    EXPECT_EQ(f.features, a.frames[k].features);
+    EXPECT_TRUE(f.td_s == a.frames[k].td_s || (std::isnan(f.td_s) && std::isnan(a.frames[k].td_s))) << k;
+  }
+  EXPECT_EQ(a.summaryLine(), b.summaryLine());  // the new columns change no old score
+  // The extrinsic equals the truth of sequence.yaml and is held fixed: reported, not estimated.
+  ASSERT_TRUE(b.T_body_cam_true);
+  EXPECT_NE(b.T_body_cam_true->source.find("sequence.yaml (rig.T_body_cam)"), std::string::npos);
+  ASSERT_TRUE(b.ex_rot_convergence.available) << b.ex_rot_convergence.note;
+  EXPECT_FALSE(b.ex_rot_convergence.estimated);
+  EXPECT_LT(b.ex_rot_convergence.max_abs_err, 1e-12);
+  EXPECT_LT(b.ex_trans_convergence.max_abs_err, 1e-12);
+  // Only some of the seven: not read, and said so.
+  {
+    std::istringstream in(slurp(run("extended") + "/frames.csv"));
+    std::ostringstream out;
+    for (std::string line; std::getline(in, line);)
+      out << line.substr(0, line.rfind(',', line.rfind(',') - 1)) << "," << line.substr(line.rfind(',') + 1)
+          << "\n";
+    std::ofstream(run("extended") + "/frames.csv") << out.str();  // ex_qw dropped
+  }
+  const VioRunScore c = scoreVioRun(seq(), run("extended"));
+  EXPECT_FALSE(c.columns.extrinsic);
+  EXPECT_TRUE(c.columns.message);
+  EXPECT_NE(c.columns.extrinsic_note.find("(missing ex_qw)"), std::string::npos) << c.columns.extrinsic_note;
+  EXPECT_EQ(c.frames.at(0).message, "no parallax");
+}
+
+TEST_F(VioReport, TwoFailuresGiveTheFailuresTheReinitializationsAndTheSegmentsOwnAte) {
+  // Segment 0 exact in a yawed world; after each failure a new world (yaw + shift, which posyaw
+  // removes) and a z offset of +-delta alternating with the frame index. Posyaw moves only xy by a
+  // yaw and all three coordinates by a translation: the xy parts are exact, so the yaw is the true
+  // one, and the best z shift removes the mean of the offsets n_j. The segment's ATE is then
+  // exactly the RMS of n_j - mean(n): delta for an even number N of poses, delta sqrt(1 - 1/N^2)
+  // for an odd one (mean = +-delta / N).
+  RunSpec r = spec();
+  r.R_world = rotZ(10 * kDeg);
+  r.t_world = {0.5, 0.5, 0};
+  r.write_message = true;
+  RunSpec::Restart a, b;
+  a.fail_ns = frameAfterMotion(8.3);
+  a.reinit_ns = a.fail_ns + 1'000'000'000;
+  a.R_world = rotZ(30 * kDeg);
+  a.t_world = {1, -2, 0.5};
+  a.z_noise_m = 0.02;
+  a.message = "too few features (12 < 20)";
+  b.fail_ns = frameAfterMotion(18.3);
+  b.reinit_ns = b.fail_ns + 1'500'000'000;
+  b.R_world = rotZ(-70 * kDeg);
+  b.t_world = {-3, 0, 1};
+  b.z_noise_m = 0.05;
+  b.message = "IMU gap; reset";
+  r.restarts = {a, b};
+  const VioRunScore s = score(r, "two");
+
+  ASSERT_EQ(s.failure_events.size(), 2u);
+  EXPECT_EQ(s.failure_events[0].frame, frameIndex(a.fail_ns));
+  EXPECT_EQ(s.failure_events[0].t_imu_ns, a.fail_ns);
+  EXPECT_EQ(s.failure_events[0].message, a.message);
+  EXPECT_EQ(s.failure_events[1].frame, frameIndex(b.fail_ns));
+  EXPECT_EQ(s.failure_events[1].message, b.message);
+  ASSERT_EQ(s.init_events.size(), 3u);
+  EXPECT_FALSE(s.init_events[0].after_failure);
+  EXPECT_EQ(s.init_events[0].t_imu_ns, r.init_ns);
+  EXPECT_EQ(s.init_events[1].after_failure, std::optional<std::size_t>(0));
+  EXPECT_NEAR(s.init_events[1].since_failure_s, 1.0, 1e-12);
+  EXPECT_EQ(s.init_events[2].after_failure, std::optional<std::size_t>(1));
+  EXPECT_NEAR(s.init_events[2].since_failure_s, 1.5, 1e-12);
+  EXPECT_EQ(s.init_events[2].frame, frameIndex(b.reinit_ns));
+
+  ASSERT_TRUE(s.segments_available) << s.segments_note;
+  ASSERT_EQ(s.segments.size(), 3u);
+  const std::vector<std::int64_t> times = SyntheticRun::frameTimes();
+  const std::int64_t starts[3] = {r.init_ns, a.reinit_ns, b.reinit_ns};
+  const std::int64_t ends[3] = {a.fail_ns - SyntheticRun::kFrameDtNs, b.fail_ns - SyntheticRun::kFrameDtNs,
+                                times.back()};
+  const double delta[3] = {0, a.z_noise_m, b.z_noise_m};
+  std::size_t first_pose = 0;
+  for (int k = 0; k < 3; ++k) {
+    const VioSegment& g = s.segments[static_cast<std::size_t>(k)];
+    const std::size_t n = frameIndex(ends[k]) - frameIndex(starts[k]) + 1;
+    EXPECT_EQ(g.t_start_ns, starts[k]) << k;
+    EXPECT_EQ(g.t_end_ns, ends[k]) << k;
+    EXPECT_EQ(g.poses, n) << k;
+    EXPECT_EQ(g.matched, n) << k;
+    EXPECT_EQ(g.first_pose, first_pose) << k;
+    first_pose += n;
+    if (k < 2)
+      EXPECT_EQ(g.ended_by, std::optional<std::size_t>(static_cast<std::size_t>(k))) << k;
+    else
+      EXPECT_FALSE(g.ended_by);
+    double length = 0;
+    for (std::int64_t t = starts[k] + SyntheticRun::kFrameDtNs; t <= ends[k]; t += SyntheticRun::kFrameDtNs)
+      length += (SyntheticTruth::at(t).p - SyntheticTruth::at(t - SyntheticRun::kFrameDtNs).p).norm();
+    EXPECT_NEAR(g.length_m, length, 1e-9) << k;
+    ASSERT_TRUE(g.ate_available) << g.note;
+    const double nd = static_cast<double>(n);
+    const double expected = delta[k] * std::sqrt(1.0 - static_cast<double>(n % 2) / (nd * nd));
+    // Rounding in the alignment of ~200 points a few metres away: far below 1e-9 m.
+    EXPECT_NEAR(g.ate_m.rmse, expected, 1e-9) << k;
+    EXPECT_NEAR(g.ate_m.max, delta[k] * (1.0 + static_cast<double>(n % 2) / nd), 1e-9) << k;
+  }
+  EXPECT_EQ(first_pose, s.est_poses);
+  // The global alignment still aligns the three worlds once: metres off.
+  EXPECT_GT(s.trajectory.ate_m.rmse, 0.5);
+
+  const std::string t = s.table();
+  for (const std::string& key :
+       {std::string("failures and segments"), a.message, b.message,
+        std::string("segments, each aligned on its own (posyaw"), std::string("failure 1")})
+    EXPECT_NE(t.find(key), std::string::npos) << key << "\n" << t;
+  const nlohmann::ordered_json j = s.toJson();
+  EXPECT_EQ(j.at("failures").at("failures").size(), 2u);
+  EXPECT_EQ(j.at("failures").at("failures")[1].at("message").get<std::string>(), b.message);
+  EXPECT_EQ(j.at("failures").at("initializations")[2].at("after_failure").get<int>(), 1);
+  EXPECT_EQ(j.at("segments").at("segments").size(), 3u);
+  EXPECT_EQ(j.at("segments").at("segments")[1].at("ate_m").at("rmse").get<double>(),
+            s.segments[1].ate_m.rmse);
+  writeVioReport(s, run("two_report"));
+  const std::string h = slurp(run("two_report") + "/index.html");
+  for (const std::string& key :
+       {std::string("<h2 id=\"failures\">Failures and segments</h2>"),
+        std::string("<td>too few features (12 &lt; 20)</td>"), std::string("of that segment alone")})
+    EXPECT_NE(h.find(key), std::string::npos) << key;
+}
+
+TEST_F(VioReport, WithoutFailuresOneSegmentScoresAsTheWholeRun) {
+  RunSpec r = spec();
+  r.R_world = rotZ(40 * kDeg);
+  r.t_world = {3, -2, 0.5};
+  const VioRunScore s = score(r, "nofail");
+  EXPECT_TRUE(s.failure_events.empty());
+  ASSERT_EQ(s.segments.size(), 1u);
+  EXPECT_EQ(s.segments[0].poses, s.est_poses);
+  EXPECT_EQ(s.segments[0].ate_m.rmse, s.trajectory.ate_m.rmse);
+  EXPECT_NE(s.table().find("failures: none"), std::string::npos);
+  writeVioReport(s, run("nofail_report"));
+  EXPECT_NE(slurp(run("nofail_report") + "/index.html").find("<h3>Failures</h3>\n<p>none</p>"),
+            std::string::npos);
+  // Without frames.csv the failures are not known: no segments.
+  r.write_frames = false;
+  const VioRunScore bare = score(r, "noframes");
+  EXPECT_FALSE(bare.segments_available);
+  EXPECT_NE(bare.segments_note.find("without frames.csv"), std::string::npos);
+}
+
+TEST_F(VioReport, OnlineCalibrationConvergesOnAKnownCurve) {
+  // Errors e(t) = e0 exp(-(t - t_init) / tau): |e| < threshold from t_init + tau ln(e0 / threshold)
+  // on, so the convergence time is the first frame after that instant. With tau = 2 s: td 20 ms ->
+  // 1 ms at +5.991 s, rotation 1 deg -> 0.1 deg at +4.605 s, translation 30 mm -> 5 mm at +3.584 s;
+  // each at least 5 ms from a frame instant (frames every 50 ms from t_init), so rounding cannot move
+  // it to the neighbouring frame.
+  RunSpec r = spec();
+  r.write_extrinsic = true;
+  r.td_err0_s = 0.020;
+  r.ex_rot_err0_deg = 1;
+  r.ex_trans_err0_m = 0.030;
+  r.calib_tau_s = 2;
+  const VioRunScore s = score(r, "online");
+  const std::vector<std::int64_t> times = SyntheticRun::frameTimes();
+  const double t_last = static_cast<double>(times.back() - r.init_ns) * 1e-9;
+  auto converged = [&](double e0, double threshold) {
+    const double after = r.calib_tau_s * std::log(e0 / threshold);
+    for (const std::int64_t t : times) {
+      const double dt = static_cast<double>(t - r.init_ns) * 1e-9;
+      if (t < r.init_ns || dt <= after) continue;
+      EXPECT_GT(dt - after, 0.005);
+      EXPECT_GT(after - (dt - 0.05), 0.005);
+      return static_cast<double>(t - SyntheticTruth::kT0Ns) * 1e-9;
+    }
+    return std::nan("");
+  };
+  const double decay_last = std::exp(-t_last / r.calib_tau_s);
+  struct Case {
+    const VioCalibConvergence* c;
+    double e0, threshold, tolerance;
+  } cases[] = {
+      // td_s - td within a few ulps of 0.01 s (1e-15 ms); angles from normalized quaternions
+      // (1e-13 deg); positions exact to 1e-16 m.
+      {&s.td_convergence, 20.0, 1.0, 1e-12},
+      {&s.ex_rot_convergence, 1.0, 0.1, 1e-10},
+      {&s.ex_trans_convergence, 30.0, 5.0, 1e-9},
+  };
+  for (const Case& c : cases) {
+    ASSERT_TRUE(c.c->available) << c.c->note;
+    EXPECT_TRUE(c.c->estimated);
+    EXPECT_EQ(c.c->threshold, c.threshold);
+    EXPECT_NEAR(c.c->final_err, c.e0 * decay_last, c.tolerance);
+    EXPECT_NEAR(c.c->max_abs_err, c.e0, c.tolerance * 1e3);
+    EXPECT_NEAR(c.c->converged_s, converged(c.e0, c.threshold), 1e-12);
+  }
+  // Per frame, against the curve.
+  for (std::size_t k = 0; k < s.frames.size(); ++k) {
+    if (!std::isfinite(s.frames[k].td_s)) {
+      EXPECT_TRUE(std::isnan(s.frame_scores[k].td_err_ms));
+      continue;
+    }
+    const double d = SyntheticRun::decay(r, s.frames[k].t_imu_ns);
+    EXPECT_NEAR(s.frame_scores[k].td_err_ms, 20.0 * d, 1e-12) << k;
+    EXPECT_NEAR(s.frame_scores[k].ex_rot_err_deg, 1.0 * d, 1e-10) << k;
+    EXPECT_NEAR(s.frame_scores[k].ex_trans_err_mm, 30.0 * d, 1e-9) << k;
+  }
+  char conv[32];
+  std::snprintf(conv, sizeof conv, "%.3f", s.td_convergence.converged_s);
+  const std::string line = std::string("below 1 ms from ") + conv + " s on; estimated online";
+  EXPECT_NE(s.table().find(line), std::string::npos) << line << "\n" << s.table();
+  const nlohmann::ordered_json j = s.toJson();
+  EXPECT_EQ(j.at("summary").at("ex_rot_converged_s").get<double>(), s.ex_rot_convergence.converged_s);
+  EXPECT_EQ(j.at("online_calibration").at("ex_translation").at("estimated").get<bool>(), true);
+  writeVioReport(s, run("online_report"));
+  EXPECT_TRUE(fs::exists(run("online_report") + "/online.png"));
+  EXPECT_GT(fs::file_size(run("online_report") + "/online.png"), 5'000u);
+  EXPECT_NE(slurp(run("online_report") + "/index.html").find("src=\"online.png\""), std::string::npos);
+
+  // Errors that never get below the thresholds: NaN.
+  VioReportOptions strict;
+  strict.td_converged_ms = 1e-6;
+  const VioRunScore never = scoreVioRun(seq(), run("online"), strict);
+  EXPECT_TRUE(std::isnan(never.td_convergence.converged_s));
+  EXPECT_NE(never.table().find("not below 1e-06 ms at the end"), std::string::npos) << never.table();
+}
+
+TEST_F(VioReport, HeldFixedCalibrationIsReportedAndOnlinePngOnlyWhenItShowsSomething) {
+  // Nothing estimated and everything equal to the truth: no online.png, and index.html says why.
+  RunSpec r = spec();
+  r.write_extrinsic = true;
+  r.td_err0_s = 0;
+  const VioRunScore exact = score(r, "fixed");
+  EXPECT_FALSE(exact.td_convergence.estimated);
+  EXPECT_EQ(exact.td_convergence.max_abs_err, 0.0);
+  EXPECT_EQ(exact.td_convergence.converged_s, static_cast<double>(r.init_ns - SyntheticTruth::kT0Ns) * 1e-9);
+  writeVioReport(exact, run("fixed_report"));
+  EXPECT_FALSE(fs::exists(run("fixed_report") + "/online.png"));
+  const std::string h = slurp(run("fixed_report") + "/index.html");
+  EXPECT_NE(h.find("online calibration (online.png): nothing to show: td held fixed, 0 ms from the truth; "
+                   "T_body_cam rotation held fixed"),
+            std::string::npos)
+      << h;
+  // A constant offset (held fixed, off the truth): its error is still reported, and drawn.
+  r.ex_trans_err0_m = 0.002;
+  const VioRunScore offset = score(r, "offset");
+  const VioCalibConvergence& c = offset.ex_trans_convergence;
+  ASSERT_TRUE(c.available);
+  EXPECT_FALSE(c.estimated);
+  EXPECT_NEAR(c.final_err, 2.0, 1e-12);
+  EXPECT_NEAR(c.max_abs_err, 2.0, 1e-12);
+  EXPECT_EQ(c.converged_s,
+            static_cast<double>(r.init_ns - SyntheticTruth::kT0Ns) * 1e-9);  // 2 < 5 mm throughout
+  EXPECT_NE(offset.table().find("final +2.00 mm, max |err| 2.00 mm"), std::string::npos) << offset.table();
+  EXPECT_NE(offset.table().find("held fixed"), std::string::npos);
+  writeVioReport(offset, run("offset_report"));
+  EXPECT_TRUE(fs::exists(run("offset_report") + "/online.png"));
+  // A sequence that states no extrinsic: not available, and why.
+  SyntheticTruth::write(dir_ / "seq_noex", false);
+  const VioRunScore unknown = scoreVioRun((dir_ / "seq_noex").string(), run("offset"));
+  EXPECT_FALSE(unknown.T_body_cam_true);
+  EXPECT_FALSE(unknown.ex_trans_convergence.available);
+  EXPECT_EQ(unknown.ex_trans_convergence.note, "the sequence states no T_body_cam");
+  EXPECT_NE(
+      unknown.table().find("extrinsic rotation error   not available: the sequence states no T_body_cam"),
+      std::string::npos)
+      << unknown.table();
+}
+
+TEST_F(VioReport, SequenceTBodyCamComesFromSequenceYamlElseTheCalibration) {
+  const std::optional<SequenceTBodyCam> a = sequenceTBodyCam(seq());
+  ASSERT_TRUE(a);
+  EXPECT_EQ(a->source, seq() + "/sequence.yaml (rig.T_body_cam)");
+  EXPECT_LT((a->T_body_cam.matrix() - SyntheticTruth::bodyCam().matrix()).norm(), 1e-15);
+  // No sequence.yaml: EuRoC's cam0/sensor.yaml T_BS.
+  const fs::path euroc = dir_ / "euroc";
+  fs::create_directories(euroc / "mav0/cam0");
+  std::ofstream(euroc / "mav0/cam0/sensor.yaml")
+      << "T_BS:\n  cols: 4\n  rows: 4\n  data: [0, -1, 0, 0.1, 1, 0, 0, 0.2, 0, 0, 1, 0.3, 0, 0, 0, 1]\n";
+  const std::optional<SequenceTBodyCam> b = sequenceTBodyCam(euroc.string());
+  ASSERT_TRUE(b);
+  EXPECT_NE(b->source.find("sensor.yaml"), std::string::npos) << b->source;
+  EXPECT_EQ((b->T_body_cam.translation() - Eigen::Vector3d(0.1, 0.2, 0.3)).norm(), 0.0);
+  EXPECT_LT((b->T_body_cam.linear() - rotZ(90 * kDeg)).norm(), 1e-15);
+  // Nothing stated anywhere (sequence.yaml without the key, no calibration): none.
+  SyntheticTruth::write(dir_ / "bare", false);
+  EXPECT_FALSE(sequenceTBodyCam((dir_ / "bare").string()));
+  // A bad rig.T_body_cam names the file and the key.
+  for (const std::string& value :
+       {std::string("[1, 0, 0]"), std::string("[2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]")}) {
+    std::ofstream(dir_ / "bare/sequence.yaml") << "rig:\n  T_body_cam: " << value << "\n";
+    try {
+      sequenceTBodyCam((dir_ / "bare").string());
+      ADD_FAILURE() << "expected an EvalError for " << value;
+    } catch (const EvalError& e) {
+      EXPECT_NE(std::string(e.what()).find("sequence.yaml"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("rig.T_body_cam"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST_F(VioReport, BadMessageOrExtrinsicColumnsGiveLocatedErrors) {
+  RunSpec r = spec();
+  r.write_message = true;
+  r.write_extrinsic = true;
+  const std::size_t j = frameIndex(r.init_ns) + 3;  // a tracking frame
+  const int line = static_cast<int>(j) + 2;         // after the header (line 1)
+  // A fresh run with fields of frame j's row replaced (ex_px is column 20, ex_qx 23, message 27).
+  auto edited = [&](const std::string& name, const std::vector<std::pair<std::size_t, std::string>>& fields) {
+    SyntheticRun::write(r, dir_ / name);
+    std::istringstream in(slurp(dir_ / name / "frames.csv"));
+    std::string row;
+    for (int n = 0; n < line; ++n) std::getline(in, row);
+    std::vector<std::string> f;
+    std::stringstream ss(row);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    EXPECT_EQ(f.size(), 28u);
+    for (const auto& [col, text] : fields) f.at(col) = text;
+    std::string out;
+    for (std::size_t k = 0; k < f.size(); ++k) out += (k ? "," : "") + f[k];
+    editLine(dir_ / name / "frames.csv", line, out);
+  };
+  const std::string at = "/frames.csv: line " + std::to_string(line) + ": ";
+  edited("a", {{23, "x"}});
+  EXPECT_NE(errorOf("a").find(run("a") + at + "column 'ex_qx': expected a finite number or nan, got 'x'"),
+            std::string::npos)
+      << errorOf("a");
+  edited("b", {{23, "0"}, {24, "0"}, {25, "0"}, {26, "2"}});
+  EXPECT_NE(errorOf("b").find(run("b") + at +
+                              "columns 'ex_qx,ex_qy,ex_qz,ex_qw': expected a unit quaternion, got norm 2"),
+            std::string::npos)
+      << errorOf("b");
+  edited("c", {{20, "nan"}, {21, "nan"}, {22, "nan"}});
+  EXPECT_NE(errorOf("c").find(run("c") + at +
+                              "columns 'ex_px,ex_py,ex_pz,ex_qx,ex_qy,ex_qz,ex_qw': expected 7 "
+                              "numbers (the frame's T_body_cam) or 7 nan (no state), got 4 numbers"),
+            std::string::npos)
+      << errorOf("c");
+  // A message with a comma in it (a writer that did not replace it): one column too many.
+  edited("d", {{27, "too few features, 12"}});
+  EXPECT_NE(errorOf("d").find(run("d") + at +
+                              "expected 28 comma-separated columns as in the header on line 1, got 29"),
+            std::string::npos)
+      << errorOf("d");
+  // An empty message where it is not the last column ("-" says "nothing").
+  {
+    edited("e", {{27, ""}});
+    std::istringstream in(slurp(dir_ / "e/frames.csv"));
+    std::ostringstream out;
+    for (std::string l; std::getline(in, l);) out << l << (l.front() == '#' ? ",cpu_pct" : ",12") << "\n";
+    std::ofstream(dir_ / "e/frames.csv") << out.str();
+  }
+  EXPECT_NE(errorOf("e").find(run("e") + at +
+                              "column 'message': expected a text ('-' when there is none), got an "
+                              "empty field"),
+            std::string::npos)
+      << errorOf("e");
+}
+
 TEST(VioReportOptionsTest, ValidateNamesTheField) {
   VioReportOptions o;
   EXPECT_NO_THROW(o.validate());
@@ -517,6 +932,14 @@ TEST(VioReportOptionsTest, ValidateNamesTheField) {
     ADD_FAILURE();
   } catch (const EvalError& e) {
     EXPECT_EQ(std::string(e.what()).rfind("VioReportOptions.trajectory.rpe_tolerance:", 0), 0u) << e.what();
+  }
+  o = VioReportOptions();
+  o.ex_rot_converged_deg = -1;
+  try {
+    o.validate();
+    ADD_FAILURE();
+  } catch (const EvalError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("VioReportOptions.ex_rot_converged_deg:", 0), 0u) << e.what();
   }
 }
 
