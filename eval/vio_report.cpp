@@ -349,23 +349,19 @@ void VioReportOptions::validate() const {
   } catch (const std::invalid_argument& e) {
     throw EvalError(std::string("VioReportOptions.trajectory.") + e.what());
   }
-  if (!(motion_speed_mps > 0 && std::isfinite(motion_speed_mps)))
-    bad("motion_speed_mps", "> 0", motion_speed_mps);
-  if (!(motion_rate_radps > 0 && std::isfinite(motion_rate_radps)))
-    bad("motion_rate_radps", "> 0", motion_rate_radps);
-  if (!(min_window_spread_m > 0 && std::isfinite(min_window_spread_m)))
-    bad("min_window_spread_m", "> 0", min_window_spread_m);
-  if (!(scale_window_s > 0 && std::isfinite(scale_window_s))) bad("scale_window_s", "> 0", scale_window_s);
-  if (!(min_scale_window_spread_m > 0 && std::isfinite(min_scale_window_spread_m)))
-    bad("min_scale_window_spread_m", "> 0", min_scale_window_spread_m);
+  auto positive = [&](const char* field, double v) {
+    if (!(v > 0 && std::isfinite(v))) bad(field, "> 0", v);
+  };
+  positive("motion_speed_mps", motion_speed_mps);
+  positive("motion_rate_radps", motion_rate_radps);
+  positive("min_window_spread_m", min_window_spread_m);
+  positive("scale_window_s", scale_window_s);
+  positive("min_scale_window_spread_m", min_scale_window_spread_m);
   if (!(timing_bin_ms >= 0 && std::isfinite(timing_bin_ms)))
     bad("timing_bin_ms", ">= 0 (0 = automatic)", timing_bin_ms);
-  if (!(td_converged_ms > 0 && std::isfinite(td_converged_ms)))
-    bad("td_converged_ms", "> 0", td_converged_ms);
-  if (!(ex_rot_converged_deg > 0 && std::isfinite(ex_rot_converged_deg)))
-    bad("ex_rot_converged_deg", "> 0", ex_rot_converged_deg);
-  if (!(ex_trans_converged_mm > 0 && std::isfinite(ex_trans_converged_mm)))
-    bad("ex_trans_converged_mm", "> 0", ex_trans_converged_mm);
+  positive("td_converged_ms", td_converged_ms);
+  positive("ex_rot_converged_deg", ex_rot_converged_deg);
+  positive("ex_trans_converged_mm", ex_trans_converged_mm);
 }
 
 // ---------------------------------------------------------------------------------------------
