@@ -957,7 +957,7 @@ std::string VioRunScore::table() const {
         const VioInitEvent& e = init_events[k];
         line("  %4zu %11.3f %8zu %14s %10s", k, at(e.t_imu_ns), e.frame,
              e.after_failure ? std::to_string(*e.after_failure).c_str() : "-",
-             fmt(e.since_failure_s, 3).c_str());
+             e.after_failure ? fmt(e.since_failure_s, 3).c_str() : "-");
       }
     }
   }

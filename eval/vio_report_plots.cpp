@@ -198,11 +198,11 @@ std::string onlineLeftOutReason(const VioRunScore& s) {
 std::string onlinePng(const VioRunScore& s, double t_end, const Events& ev) {
   const bool ex = s.ex_rot_convergence.available;
   std::vector<cv::Rect> areas;
-  cv::Mat img = panelsImage(
-      ex ? 3 : 1, 240,
-      ex ? "online calibration: td, and the errors of the extrinsic T_body_cam"
-         : "online calibration: td (the extrinsic is not available: " + s.ex_rot_convergence.note + ")",
-      &areas);
+  cv::Mat img =
+      panelsImage(ex ? 3 : 1, 240,
+                  ex ? "online calibration: td, and the errors of the extrinsic T_body_cam"
+                     : "online calibration: td (the extrinsic's errors are not available, see the table)",
+                  &areas);
   Curve td_true{{}, {}, kLightBlue, 4, s.td_true ? "true td" : ""};
   Curve td_est{{}, {}, kEstColor, 1, "td estimate"};
   Curve rot{{}, {}, kEstColor, 1, "angle of q_true^-1 q_est"};
