@@ -5,7 +5,8 @@
 //    reads too (extra top-level keys are ignored). LF-VIO's annular mask keys (center_x, center_y,
 //    min_r, max_r) set the valid band.
 //  - Kalibr camchain yaml: omni+radtan / omni+none (MEI), pinhole+radtan / pinhole+none (PINHOLE),
-//    pinhole+equidistant (KANNALA_BRANDT), ds+none (double sphere), eucm+none (EUCM).
+//    pinhole+equidistant (KANNALA_BRANDT), ds+none (double sphere), eucm+none (EUCM); the same
+//    camera block in a EuRoC / TUM-VI cam0/sensor.yaml (readEurocSensorYaml).
 //  - OCamCalib calib_results.txt (Scaramuzza's toolbox). Its convention differs from camodocal's:
 //    the centre is (row, column), the sensor axes are swapped and the affine matrix acts on the
 //    other axis. The reader and writer convert exactly (derivation in ocamcalib_txt.cpp):
@@ -69,6 +70,35 @@ Calibration readCalibration(const std::string& path);
 Calibration readCamodocalYaml(const std::string& path);
 /// One camera of a Kalibr camchain; camera_name is set to cam_key.
 Calibration readKalibrYaml(const std::string& path, const std::string& cam_key = "cam0");
+/// The camera of a EuRoC / ASL cam0/sensor.yaml: Kalibr's camera block at the top level
+/// (camera_model, intrinsics, distortion_model, resolution) with the coefficients under
+/// distortion_coefficients, as EuRoC and TUM-VI write it; the same models, parameter order and
+/// band as readKalibrYaml (radtan may be spelled radial-tangential, EuRoC's name). Empty when the
+/// file names no camera (neither camera_model nor intrinsics, e.g. only T_BS); a camera that is
+/// incomplete or unsupported is a CalibrationError naming the file and the key. camera_name is
+/// "cam0"; T_BS is not read here (the EuRoC reader takes it as T_body_cam).
+std::optional<Calibration> readEurocSensorYaml(const std::string& path);
+/// IMU noise in Kalibr's continuous-time units, from a Kalibr imu yaml or EuRoC's imu0/sensor.yaml.
+struct ImuNoiseYaml {
+  double accelerometer_noise_density = 0;  ///< m / s^2 / sqrt(Hz)
+  double accelerometer_random_walk = 0;    ///< m / s^3 / sqrt(Hz)
+  double gyroscope_noise_density = 0;      ///< rad / s / sqrt(Hz)
+  double gyroscope_random_walk = 0;        ///< rad / s^2 / sqrt(Hz)
+  std::string rostopic;                    ///< Kalibr's IMU topic; empty when absent
+  std::optional<double> update_rate_hz;    ///< Kalibr's update_rate (> 0) when present
+  std::string key_prefix;                  ///< "imu0." for the nested form, "" for the flat one
+};
+
+/// A Kalibr imu yaml in either form: the keys accelerometer_noise_density, accelerometer_random_walk,
+/// gyroscope_noise_density, gyroscope_random_walk, rostopic, update_rate at the top level (the
+/// imu.yaml given to Kalibr, TUM-VI's dso/imu_config.yaml), or under imu0: (what
+/// kalibr_calibrate_imu_camera writes, OpenVINS's kalibr_imu_chain.yaml; other keys there such as
+/// T_i_b, model, time_offset are ignored). The same keys of EuRoC's mav0/imu0/sensor.yaml read
+/// through it too. A "%YAML:1.0" first line is accepted. CalibrationError naming the file and the
+/// key for a missing noise key (when require_noise; otherwise the result is empty), a value that is
+/// not a finite number >= 0, an update_rate that is not > 0, a rostopic that is not a string.
+std::optional<ImuNoiseYaml> readImuNoiseYaml(const std::string& path, bool require_noise = true);
+
 /// OCamCalib calib_results.txt, converted to the camodocal convention of ScaramuzzaCamera.
 Calibration readOcamCalibTxt(const std::string& path);
 

@@ -332,6 +332,11 @@ bool startsWithYamlDirective(const std::string& text) {
   return s.substr(0, 5) == "%YAML";
 }
 
+void commentOutYamlDirective(std::string* text) {
+  const size_t at = text->find("%YAML");  // after a BOM, if any
+  if (at != std::string::npos) text->insert(at, "#");
+}
+
 bool camodocalProbe(const std::string& path, const std::string& text) {
   cv::FileStorage fs;
   openCvYaml(path, text, &fs);

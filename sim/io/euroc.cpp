@@ -265,10 +265,7 @@ double yamlNumber(const std::string& path, const YAML::Node& node, const std::st
 // out in place, so line numbers stay those of the file.
 YAML::Node loadYaml(const std::string& path, const std::string& expected) {
   std::string text = readText(path, expected);
-  if (internal::startsWithYamlDirective(text)) {
-    const size_t at = text.find("%YAML");  // after a BOM, if any
-    text = text.substr(0, at) + "#" + text.substr(at);
-  }
+  if (internal::startsWithYamlDirective(text)) internal::commentOutYamlDirective(&text);
   try {
     return YAML::Load(text);
   } catch (const YAML::Exception& e) {
@@ -559,6 +556,8 @@ EurocSequence readEurocSequence(const std::string& dir, const EurocReadOptions& 
     const std::string camodocal = join(calib_dir, "cam0_camodocal.yaml");
     const std::string lfvio = join(calib_dir, "lfvio_config.yaml");
     const std::string kalibr = join(calib_dir, "kalibr_camchain_imucam.yaml");
+    // TUM-VI's euroc/dso export: a Kalibr camchain in DIR/dso/, used when calib/ has none of these.
+    const std::string dso = join(root / "dso", "camchain.yaml");
     if (isFile(camodocal)) {
       seq.calibration = readCamodocalYaml(camodocal);
       seq.calibration_path = camodocal;
@@ -568,6 +567,14 @@ EurocSequence readEurocSequence(const std::string& dir, const EurocReadOptions& 
     } else if (isFile(kalibr)) {
       seq.calibration = readKalibrYaml(kalibr, "cam0");
       seq.calibration_path = kalibr;
+    } else if (isFile(dso)) {
+      seq.calibration = readKalibrYaml(dso, "cam0");
+      seq.calibration_path = dso;
+      readKalibrExtras(dso, &sources);
+    } else if (isFile(sensor_yaml)) {
+      // Last: the camera block of EuRoC's own sensor.yaml, when it has one.
+      seq.calibration = readEurocSensorYaml(sensor_yaml);
+      if (seq.calibration) seq.calibration_path = sensor_yaml;
     }
     // Precedence of the extrinsic and td sources: Kalibr before LF-VIO (see euroc.h).
     if (isFile(kalibr)) readKalibrExtras(kalibr, &sources);

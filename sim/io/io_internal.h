@@ -59,6 +59,9 @@ std::string quoteYamlString(const std::string& s);
 // Format probes for detectFormat, each next to its format's reader.
 /// True iff the text starts (after an optional UTF-8 BOM) with a "%YAML" directive.
 bool startsWithYamlDirective(const std::string& text);
+/// Comments out that directive in place ("%YAML:1.0" is OpenCV's, not valid YAML for yaml-cpp), so
+/// line numbers stay those of the file.
+void commentOutYamlDirective(std::string* text);
 /// Parses with cv::FileStorage; true iff there is a top-level model_type. Throws CalibrationError
 /// if OpenCV cannot parse the text.
 bool camodocalProbe(const std::string& path, const std::string& text);

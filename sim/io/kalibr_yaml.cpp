@@ -11,14 +11,19 @@
 //     rostopic: /cam0/image_raw    (optional)
 //     T_cam_imu: 4 rows of 4       (optional)
 //
+// EuRoC's cam0/sensor.yaml holds the same camera block at the top level, with the coefficients under
+// distortion_coefficients and radtan spelled radial-tangential (readEurocSensorYaml).
+//
 // One table (kCombos) maps each supported (camera_model, distortion_model) pair to a lens model and
 // says where each model parameter sits in intrinsics / distortion_coeffs; reading and writing both
 // use it, so they cannot disagree.
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <optional>
 #include <regex>
 #include <sstream>
+#include <utility>
 
 #include "sim/io/calibration_io.h"
 #include "sim/io/io_internal.h"
@@ -214,22 +219,29 @@ std::vector<std::string> camKeys(const YAML::Node& root) {
   return keys;
 }
 
-Calibration parse(const std::string& path, const YAML::Node& root, const std::string& cam_key) {
-  if (!root.IsMap()) {
-    fail(path, "", "expected a Kalibr camchain (a mapping of cam0, cam1, ...), found " + describe(root));
-  }
-  const YAML::Node cam = root[cam_key];
-  if (!cam.IsDefined()) {
-    std::string have;
-    for (const auto& k : camKeys(root)) have += (have.empty() ? "" : ", ") + k;
-    fail(path, internal::keyWhere(cam_key),
-         "missing (the file has " + (have.empty() ? std::string("no camN keys") : "cameras " + have) + ")");
-  }
-  if (!cam.IsMap()) fail(path, where(cam_key, cam), "expected a mapping, found " + describe(cam));
+// The keys of one camera's mapping that differ between a Kalibr camchain and EuRoC's
+// cam0/sensor.yaml (which is otherwise Kalibr's camera block at the top level).
+struct CameraKeys {
+  std::string prefix;            // "cam0." in a camchain, "" in a sensor.yaml
+  const char* distortion_key;    // distortion_coeffs (Kalibr), distortion_coefficients (EuRoC)
+  bool accept_radtan_aliases;    // EuRoC writes radial-tangential for Kalibr's radtan
+};
 
-  const std::string k = cam_key + ".";
+// radtan under the names EuRoC-style sensor.yaml files give it.
+std::string canonicalDistortion(const std::string& name, bool accept_aliases) {
+  if (accept_aliases && (name == "radial-tangential" || name == "radial_tangential")) return "radtan";
+  return name;
+}
+
+// One camera block (camera_model, intrinsics, distortion_model, the distortion key, resolution and,
+// optionally, rostopic and T_cam_imu) through the kCombos table.
+Calibration parseCamera(const std::string& path, const YAML::Node& cam, const CameraKeys& keys_in,
+                        const std::string& camera_name) {
+  const std::string& k = keys_in.prefix;
+  const std::string dist_key = keys_in.distortion_key;
   const std::string camera_model = readString(path, cam["camera_model"], k + "camera_model");
-  const std::string distortion_model = readString(path, cam["distortion_model"], k + "distortion_model");
+  const std::string distortion_name = readString(path, cam["distortion_model"], k + "distortion_model");
+  const std::string distortion_model = canonicalDistortion(distortion_name, keys_in.accept_radtan_aliases);
   const Combo* combo = nullptr;
   for (const auto& c : combos()) {
     if (camera_model == c.camera_model && distortion_model == c.distortion_model) combo = &c;
@@ -238,19 +250,19 @@ Calibration parse(const std::string& path, const YAML::Node& root, const std::st
     fail(path,
          where(k + "camera_model", cam["camera_model"]) + " and " +
              where(k + "distortion_model", cam["distortion_model"]),
-         "unsupported combination " + camera_model + "+" + distortion_model + ", expected one of " +
-             supportedCombos());
+         "unsupported combination " + camera_model + "+" + distortion_name + ", expected one of " +
+             supportedCombos() + (keys_in.accept_radtan_aliases ? " (radtan also as radial-tangential)" : ""));
   }
 
   const std::string model_what = listNames(combo->intrinsics) + " for camera_model " + camera_model;
   const std::vector<double> intrinsics =
       readNumbers(path, cam["intrinsics"], k + "intrinsics", combo->intrinsics.size(), model_what);
   std::vector<double> distortion;
-  const YAML::Node dist_node = cam["distortion_coeffs"];
+  const YAML::Node dist_node = cam[dist_key];
   // Kalibr writes "distortion_coeffs: []" for none; tolerate its absence there.
   if (!combo->distortion.empty() || dist_node.IsDefined()) {
-    distortion = readNumbers(path, dist_node, k + "distortion_coeffs", combo->distortion.size(),
-                             listNames(combo->distortion) + " for distortion_model " + distortion_model);
+    distortion = readNumbers(path, dist_node, k + dist_key, combo->distortion.size(),
+                             listNames(combo->distortion) + " for distortion_model " + distortion_name);
   }
   const YAML::Node res = cam["resolution"];
   if (!res.IsDefined()) fail(path, internal::keyWhere(k + "resolution"), "missing, expected [width, height]");
@@ -271,7 +283,7 @@ Calibration parse(const std::string& path, const YAML::Node& root, const std::st
                            combo->intrinsics[s.index]));
     } else if (s.kind == Source::kDistortion) {
       params.push_back(distortion[s.index]);
-      keys.push_back(where(k + "distortion_coeffs[" + std::to_string(s.index) + "]", dist_node[s.index],
+      keys.push_back(where(k + dist_key + "[" + std::to_string(s.index) + "]", dist_node[s.index],
                            combo->distortion[s.index]));
     } else {
       params.push_back(0.0);
@@ -282,7 +294,7 @@ Calibration parse(const std::string& path, const YAML::Node& root, const std::st
 
   Calibration calib;
   calib.camera = internal::makeCamera(combo->model, width, height, params);
-  calib.camera_name = cam_key;
+  calib.camera_name = camera_name;
   if (const YAML::Node topic = cam["rostopic"]; topic.IsDefined() && !topic.IsNull()) {
     calib.rostopic = readString(path, topic, k + "rostopic");
   }
@@ -299,6 +311,21 @@ Calibration parse(const std::string& path, const YAML::Node& root, const std::st
     calib.T_cam_imu = T;
   }
   return calib;
+}
+
+Calibration parse(const std::string& path, const YAML::Node& root, const std::string& cam_key) {
+  if (!root.IsMap()) {
+    fail(path, "", "expected a Kalibr camchain (a mapping of cam0, cam1, ...), found " + describe(root));
+  }
+  const YAML::Node cam = root[cam_key];
+  if (!cam.IsDefined()) {
+    std::string have;
+    for (const auto& k : camKeys(root)) have += (have.empty() ? "" : ", ") + k;
+    fail(path, internal::keyWhere(cam_key),
+         "missing (the file has " + (have.empty() ? std::string("no camN keys") : "cameras " + have) + ")");
+  }
+  if (!cam.IsMap()) fail(path, where(cam_key, cam), "expected a mapping, found " + describe(cam));
+  return parseCamera(path, cam, {cam_key + ".", "distortion_coeffs", false}, cam_key);
 }
 
 // ----------------------------------------------------------------------------- writing
@@ -338,6 +365,62 @@ std::optional<CalibrationFormat> yamlCppProbe(const std::string& text, std::stri
 Calibration readKalibrYaml(const std::string& path, const std::string& cam_key) {
   const std::string text = internal::readTextFile(path);
   return parse(path, loadYaml(path, text), cam_key);
+}
+
+std::optional<Calibration> readEurocSensorYaml(const std::string& path) {
+  std::string text = internal::readTextFile(path);
+  if (internal::startsWithYamlDirective(text)) internal::commentOutYamlDirective(&text);
+  const YAML::Node root = loadYaml(path, text);
+  if (!root.IsMap()) return std::nullopt;
+  if (!root["camera_model"].IsDefined() && !root["intrinsics"].IsDefined()) return std::nullopt;
+  return parseCamera(path, root, {"", "distortion_coefficients", true}, "cam0");
+}
+
+std::optional<ImuNoiseYaml> readImuNoiseYaml(const std::string& path, bool require_noise) {
+  std::string text = internal::readTextFile(path);
+  if (internal::startsWithYamlDirective(text)) internal::commentOutYamlDirective(&text);
+  const YAML::Node root = loadYaml(path, text);
+  const char* expected = "a Kalibr imu yaml (accelerometer_noise_density, ... at the top level or under imu0:)";
+  if (!root.IsMap()) {
+    if (!require_noise) return std::nullopt;
+    fail(path, "", std::string("expected ") + expected + ", found " + describe(root));
+  }
+  ImuNoiseYaml imu;
+  YAML::Node node = root;
+  if (const YAML::Node nested = root["imu0"]; nested.IsDefined()) {
+    if (!nested.IsMap()) fail(path, where("imu0", nested), "expected a mapping, found " + describe(nested));
+    node = nested;
+    imu.key_prefix = "imu0.";
+  }
+  const std::string& k = imu.key_prefix;
+  const std::pair<const char*, double*> noise[] = {
+      {"accelerometer_noise_density", &imu.accelerometer_noise_density},
+      {"accelerometer_random_walk", &imu.accelerometer_random_walk},
+      {"gyroscope_noise_density", &imu.gyroscope_noise_density},
+      {"gyroscope_random_walk", &imu.gyroscope_random_walk}};
+  for (const auto& [key, value] : noise) {
+    const YAML::Node n = node[key];
+    if (!n.IsDefined() || n.IsNull()) {
+      if (!require_noise) return std::nullopt;
+      fail(path, internal::keyWhere(k + key), std::string("missing, expected ") + expected);
+    }
+  }
+  for (const auto& [key, value] : noise) {
+    const YAML::Node n = node[key];
+    *value = readNumber(path, n, k + key);
+    if (!(*value >= 0)) {
+      fail(path, where(k + key, n),
+           "expected a noise density or random walk >= 0 (Kalibr's continuous-time units), found " + describe(n));
+    }
+  }
+  if (const YAML::Node n = node["update_rate"]; n.IsDefined() && !n.IsNull()) {
+    imu.update_rate_hz = readNumber(path, n, k + "update_rate");
+    if (!(*imu.update_rate_hz > 0))
+      fail(path, where(k + "update_rate", n), "expected a rate > 0 [Hz], found " + describe(n));
+  }
+  if (const YAML::Node n = node["rostopic"]; n.IsDefined() && !n.IsNull())
+    imu.rostopic = readString(path, n, k + "rostopic");
+  return imu;
 }
 
 void writeKalibrYaml(const Calibration& calib, const std::string& path, const std::string& cam_key) {

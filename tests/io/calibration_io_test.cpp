@@ -13,6 +13,7 @@
 #include <fstream>
 #include <functional>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -784,6 +785,90 @@ TEST_F(CalibrationIoTest, MalformedOcamCalibNamesTheFileAndTheLine) {
   expectCalibrationError([&] { readOcamCalibTxt(pos_a0); }, {pos_a0, "line 3", "(a0)", "a0 < 0"});
   const std::string zero_size = writeText("zero_size.txt", replaceOnce(text, "960 1280", "0 1280"));
   expectCalibrationError([&] { readOcamCalibTxt(zero_size); }, {zero_size, "line 19", "height", "> 0"});
+}
+
+// Kalibr's imu yaml in its two forms (flat: the imu.yaml given to Kalibr, TUM-VI's
+// dso/imu_config.yaml; nested under imu0: kalibr_calibrate_imu_camera's output, palsim's
+// calib/kalibr_imu.yaml, OpenVINS's %YAML:1.0 one), values bit-exact; EuRoC's imu0/sensor.yaml.
+TEST_F(CalibrationIoTest, ReadsKalibrImuYamlInBothForms) {
+  const std::string flat = writeText("imu_config.yaml",
+                                     "rostopic: /imu0\nupdate_rate: 200.0  # Hz\n\n"
+                                     "#accelerometer_noise_density: 0.0014     # m/s^1.5\n"
+                                     "accelerometer_noise_density: 0.0028     # m/s^1.5\n"
+                                     "accelerometer_random_walk:   0.00086    # m/s^2.5\n"
+                                     "gyroscope_noise_density:     0.00016    # rad/s^0.5\n"
+                                     "gyroscope_random_walk:       0.000022   # rad/s^1.5\n");
+  const std::optional<ImuNoiseYaml> a = readImuNoiseYaml(flat);
+  ASSERT_TRUE(a.has_value());
+  EXPECT_EQ(a->accelerometer_noise_density, 0.0028);
+  EXPECT_EQ(a->accelerometer_random_walk, 0.00086);
+  EXPECT_EQ(a->gyroscope_noise_density, 0.00016);
+  EXPECT_EQ(a->gyroscope_random_walk, 0.000022);
+  EXPECT_EQ(a->rostopic, "/imu0");
+  EXPECT_EQ(a->update_rate_hz, 200.0);
+  EXPECT_EQ(a->key_prefix, "");
+
+  const std::string nested = writeText(
+      "imu.yaml",
+      "%YAML:1.0 # need to specify the file type at the top!\n\nimu0:\n  T_i_b:\n    - [1.0, 0.0, 0.0, 0.0]\n"
+      "    - [0.0, 1.0, 0.0, 0.0]\n    - [0.0, 0.0, 1.0, 0.0]\n    - [0.0, 0.0, 0.0, 1.0]\n"
+      "  accelerometer_noise_density: 2.0000e-3\n  accelerometer_random_walk: 3.0000e-3\n"
+      "  gyroscope_noise_density: 1.6968e-04\n  gyroscope_random_walk: 1.9393e-05\n"
+      "  model: calibrated\n  rostopic: /snappy_imu\n  time_offset: 0.0\n  update_rate: 1000.0\n");
+  const std::optional<ImuNoiseYaml> b = readImuNoiseYaml(nested);
+  ASSERT_TRUE(b.has_value());
+  EXPECT_EQ(b->accelerometer_noise_density, 2.0e-3);
+  EXPECT_EQ(b->accelerometer_random_walk, 3.0e-3);
+  EXPECT_EQ(b->gyroscope_noise_density, 1.6968e-04);
+  EXPECT_EQ(b->gyroscope_random_walk, 1.9393e-05);
+  EXPECT_EQ(b->rostopic, "/snappy_imu");
+  EXPECT_EQ(b->update_rate_hz, 1000.0);
+  EXPECT_EQ(b->key_prefix, "imu0.");
+
+  // EuRoC's imu0/sensor.yaml: the same four keys, no topic, no update_rate (rate_hz is EuRoC's).
+  const std::string euroc = writeText(
+      "sensor.yaml",
+      "#Default imu sensor yaml file\nsensor_type: imu\ncomment: VI-Sensor IMU (ADIS16448)\n\nT_BS:\n  cols: 4\n"
+      "  rows: 4\n  data: [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]\n"
+      "rate_hz: 200\n\ngyroscope_noise_density: 1.6968e-04     # [ rad / s / sqrt(Hz) ]\n"
+      "gyroscope_random_walk: 1.9393e-05       # [ rad / s^2 / sqrt(Hz) ]\n"
+      "accelerometer_noise_density: 2.0000e-3  # [ m / s^2 / sqrt(Hz) ]\n"
+      "accelerometer_random_walk: 3.0000e-3    # [ m / s^3 / sqrt(Hz) ]\n");
+  const std::optional<ImuNoiseYaml> c = readImuNoiseYaml(euroc, /*require_noise=*/false);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(c->gyroscope_random_walk, 1.9393e-05);
+  EXPECT_EQ(c->rostopic, "");
+  EXPECT_FALSE(c->update_rate_hz.has_value());
+  // A file without the noise keys is no source when they are not required.
+  EXPECT_FALSE(readImuNoiseYaml(writeText("no_noise.yaml", "sensor_type: imu\nrate_hz: 200\n"), false));
+}
+
+TEST_F(CalibrationIoTest, MalformedKalibrImuYamlNamesTheFileAndTheKey) {
+  const std::string good =
+      "imu0:\n  accelerometer_noise_density: 0.002\n  accelerometer_random_walk: 0.003\n"
+      "  gyroscope_noise_density: 0.00017\n  gyroscope_random_walk: 2.0e-5\n  rostopic: /imu0\n"
+      "  update_rate: 200.0\n";
+  const std::string p = path("bad_imu.yaml");
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {replaceOnce(good, "  gyroscope_random_walk: 2.0e-5\n", ""),
+       {p + ": key 'imu0.gyroscope_random_walk': missing, expected a Kalibr imu yaml"}},
+      {replaceOnce(good, "0.00017", "fast"),
+       {p + ": key 'imu0.gyroscope_noise_density' (line 4): expected a number, found 'fast'"}},
+      {replaceOnce(good, "0.003", "-0.003"),
+       {p + ": key 'imu0.accelerometer_random_walk' (line 3): expected a noise density or random walk >= 0",
+        "found '-0.003'"}},
+      {replaceOnce(good, "0.002", ".nan"), {p + ": key 'imu0.accelerometer_noise_density' (line 2): expected a finite number"}},
+      {replaceOnce(good, "200.0", "0"), {p + ": key 'imu0.update_rate' (line 7): expected a rate > 0 [Hz], found '0'"}},
+      {replaceOnce(good, "/imu0", "[a, b]"), {p + ": key 'imu0.rostopic' (line 6): expected a string"}},
+      {"imu0: 5\n", {p + ": key 'imu0' (line 1): expected a mapping, found '5'"}},
+      {"- 1\n- 2\n", {p + ": expected a Kalibr imu yaml"}},
+      {"imu0: {accelerometer_noise_density: [1\n", {p + ": line ", "YAML syntax error"}},
+  };
+  for (const auto& [text, needles] : cases) {
+    writeText("bad_imu.yaml", text);
+    expectCalibrationError([&] { readImuNoiseYaml(p); }, needles);
+  }
+  expectCalibrationError([&] { readImuNoiseYaml(path("missing_imu.yaml")); }, {path("missing_imu.yaml"), "cannot open"});
 }
 
 TEST_F(CalibrationIoTest, NonexistentFile) {

@@ -1,7 +1,9 @@
 // The EuRoC / ASL folder reader: stamps to the nanosecond, values bit-exact, CRLF / spaces / BOM,
 // T_BS and td from every source with their precedence and agreement check, every bad-input error
-// (file, line, expectation), a real-EuRoC-like folder without calib/, the calib_path override, and
-// a folder written by the real generator (`palsim generate`, PALSIM_BIN).
+// (file, line, expectation), a real-EuRoC-like folder without calib/ (its sensor.yaml as the
+// camera, checked pixel by pixel against the pinhole-radtan formula), a TUM-VI-like folder (dso/
+// camchain, equidistant sensor.yaml), the calib_path override, and a folder written by the real
+// generator (`palsim generate`, PALSIM_BIN).
 #include "sim/io/euroc.h"
 
 #include <gtest/gtest.h>
@@ -407,8 +409,10 @@ TEST(EurocSequence, RealEurocLikeFolderWithoutCalib) {
   EXPECT_EQ(seq.T_body_cam_source, f.sensorYaml().string() + " (T_BS)");
   EXPECT_EQ(seq.td_s, 0);
   EXPECT_EQ(seq.td_source, "");
-  EXPECT_FALSE(seq.calibration.has_value());
-  EXPECT_EQ(seq.calibration_path, "");
+  // The camera is sensor.yaml's own (EuRoCSensorYamlCamera checks its pixels).
+  ASSERT_TRUE(seq.calibration.has_value());
+  EXPECT_EQ(seq.calibration->camera.modelName(), "pinhole");
+  EXPECT_EQ(seq.calibration_path, f.sensorYaml().string());
 }
 
 TEST(EurocSequence, NothingGivesIdentityAndZero) {
@@ -574,6 +578,225 @@ TEST(EurocSequence, CalibrationFromCalibFolderAndOverride) {
     EXPECT_NE(std::string(e.what()).find(f.calib("cam0_camodocal.yaml").string()), std::string::npos)
         << e.what();
   }
+}
+
+// ----------------------------------------------------------------------------- EuRoC / TUM-VI cameras
+
+// The message of the CalibrationError f throws ("" and a test failure if it throws none).
+std::string calibrationErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const CalibrationError& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "expected a CalibrationError, got: " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "expected a CalibrationError, nothing was thrown";
+  return "";
+}
+
+// Pinhole + radtan written out (OpenCV's / Kalibr's radtan with k1 k2 p1 p2), for the EuRoC camera.
+Eigen::Vector2d radtanPixel(const Eigen::Vector3d& p, double fu, double fv, double cu, double cv, double k1,
+                            double k2, double p1, double p2) {
+  const double x = p.x() / p.z(), y = p.y() / p.z(), r2 = x * x + y * y;
+  const double radial = 1 + k1 * r2 + k2 * r2 * r2;
+  const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+  const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+  return {fu * xd + cu, fv * yd + cv};
+}
+
+// Kannala-Brandt (Kalibr's equidistant) written out, for the TUM-VI camera.
+Eigen::Vector2d equidistantPixel(const Eigen::Vector3d& p, double fu, double fv, double cu, double cv, double k1,
+                                 double k2, double k3, double k4) {
+  const double r = std::hypot(p.x(), p.y()), theta = std::atan2(r, p.z()), t2 = theta * theta;
+  const double theta_d = theta * (1 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4))));
+  return {fu * theta_d * p.x() / r + cu, fv * theta_d * p.y() / r + cv};
+}
+
+// Double rounding of the two routes (a few operations on values ~1, then times ~460 px) stays below
+// 1e-12 px; 1e-9 px leaves room and still fails at any parameter mixed up (>= 1e-4 px effects).
+constexpr double kPixelTolerance = 1e-9;
+
+// Rays across the image: near the axis, off in both directions, towards a corner.
+const std::vector<Eigen::Vector3d>& testRays() {
+  static const std::vector<Eigen::Vector3d> kRays = {
+      {0.01, -0.02, 1.0}, {0.3, -0.2, 1.5}, {-0.45, 0.3, 1.2}, {0.6, 0.35, 1.0}};
+  return kRays;
+}
+
+TEST(EurocSensorYamlCamera, EurocCam0IsPinholeRadtanProjectingByHand) {
+  const Folder f = makeFolder("euroc_cam");
+  writeText(f.sensorYaml(), kEurocSensorYaml);
+  const EurocSequence seq = readEurocSequence(f.root.string());
+  ASSERT_TRUE(seq.calibration.has_value());
+  const camera::Camera& cam = seq.calibration->camera;
+  EXPECT_EQ(cam.modelName(), "pinhole");
+  EXPECT_EQ(cam.width(), 752);
+  EXPECT_EQ(cam.height(), 480);
+  EXPECT_EQ(cam.params(), (std::vector<double>{458.654, 457.296, 367.215, 248.375, -0.28340811, 0.07395907,
+                                               0.00019359, 1.76187114e-05}));
+  EXPECT_EQ(seq.calibration->camera_name, "cam0");
+  for (const Eigen::Vector3d& p : testRays()) {
+    Eigen::Vector2d px;
+    ASSERT_TRUE(cam.project(p, &px)) << p.transpose();
+    const Eigen::Vector2d want =
+        radtanPixel(p, 458.654, 457.296, 367.215, 248.375, -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05);
+    EXPECT_NEAR(px.x(), want.x(), kPixelTolerance) << p.transpose();
+    EXPECT_NEAR(px.y(), want.y(), kPixelTolerance) << p.transpose();
+  }
+  // The band is the Kalibr reader's for the same camera (one table, one constructor).
+  const fs::path chain = f.root / "chain.yaml";
+  writeText(chain, kalibrCamchain(Eigen::Matrix4d::Identity(), ""));
+  const Calibration kalibr = readKalibrYaml(chain.string());
+  EXPECT_EQ(cam.params(), kalibr.camera.params());
+  EXPECT_EQ(cam.thetaMinRad(), kalibr.camera.thetaMinRad());
+  EXPECT_EQ(cam.thetaMaxRad(), kalibr.camera.thetaMaxRad());
+
+  // calib/ and --calib still come first.
+  fs::create_directories(f.root / "calib");
+  fs::copy_file(kBuiltInPal, f.calib("cam0_camodocal.yaml"));
+  EXPECT_EQ(readEurocSequence(f.root.string()).calibration_path, f.calib("cam0_camodocal.yaml").string());
+  fs::remove_all(f.root / "calib");
+  EXPECT_EQ(readEurocSequence(f.root.string(), {}, kBuiltInPal).calibration->camera.modelName(), "scaramuzza");
+}
+
+// TUM-VI's published cam0 (dso/camchain.yaml of the 512 exports): T_cam_imu, pinhole + equidistant.
+const double kTumviIntrinsics[4] = {190.97847715128717, 190.9733070521226, 254.93170605935475, 256.8974428996504};
+const double kTumviDistortion[4] = {0.0034823894022493434, 0.0007150348452162257, -0.0020532361418706202,
+                                    0.00020293673591811182};
+Eigen::Matrix4d tumviTCamImu() {
+  Eigen::Matrix4d T;
+  T << -0.9995250378696743, 0.029615343885863205, -0.008522328211654736, 0.04727988224914392,
+      0.0075019185074052044, -0.03439736061393144, -0.9993800792498829, -0.047443232143367084,
+      -0.02989013031643309, -0.998969345370175, 0.03415885127385616, -0.0681999605066297, 0, 0, 0, 1;
+  return T;
+}
+
+std::string flowList(const double* v, int n) {
+  std::string s = "[";
+  for (int i = 0; i < n; ++i) s += (i ? ", " : "") + shortest(v[i]);
+  return s + "]";
+}
+
+// dso/camchain.yaml as TUM-VI ships it (cam0 and cam1; cam1 must not be read).
+std::string tumviCamchain() {
+  std::string s = "cam0:\n  T_cam_imu:\n";
+  const Eigen::Matrix4d T = tumviTCamImu();
+  for (int r = 0; r < 4; ++r) {
+    s += "  - [";
+    for (int c = 0; c < 4; ++c) s += (c ? ", " : "") + shortest(T(r, c));
+    s += "]\n";
+  }
+  s += "  cam_overlaps: [1]\n  camera_model: pinhole\n  distortion_coeffs: " + flowList(kTumviDistortion, 4) +
+       "\n  distortion_model: equidistant\n  intrinsics: " + flowList(kTumviIntrinsics, 4) +
+       "\n  resolution: [512, 512]\n  rostopic: /cam0/image_raw\n";
+  s += "cam1:\n  T_cam_imu:\n  - [-0.9995110484978581, 0.030299116376600627, -0.0077218830287333565, "
+       "-0.053697434688869734]\n  - [0.008104079263822521, 0.012511643720192351, -0.9998888851620987, "
+       "-0.046131737923635924]\n  - [-0.030199136245891378, -0.9994625667418545, -0.012751072573940885, "
+       "-0.07149261284195751]\n  - [0.0, 0.0, 0.0, 1.0]\n  cam_overlaps: [0]\n  camera_model: pinhole\n"
+       "  distortion_coeffs: [0.0034003170790442797, 0.001766278153469831, -0.00266312569781606,\n"
+       "    0.0003299517423931039]\n  distortion_model: equidistant\n"
+       "  intrinsics: [190.44236969414825, 190.4344384721956, 252.59949716835982, 254.91723064636983]\n"
+       "  resolution: [512, 512]\n  rostopic: /cam1/image_raw\n";
+  return s;
+}
+
+// mav0/cam0/sensor.yaml in EuRoC's form with TUM-VI's camera: T_BS = T_cam_imu inverted.
+std::string tumviSensorYaml() {
+  return "%YAML:1.0\nsensor_type: camera\ncomment: cam0\nT_BS:\n  cols: 4\n  rows: 4\n  data: " +
+         matrixFlow(rigidInverse(tumviTCamImu())) +
+         "\nrate_hz: 20\nresolution: [512, 512]\ncamera_model: pinhole\nintrinsics: " +
+         flowList(kTumviIntrinsics, 4) + " #fu, fv, cu, cv\ndistortion_model: equidistant\n"
+         "distortion_coefficients: " + flowList(kTumviDistortion, 4) + "\n";
+}
+
+TEST(EurocSensorYamlCamera, TumviFolderReadsDsoCamchainElseSensorYaml) {
+  const Folder f = makeFolder("tumvi", {1520530308199447626, 1520530308249448626});
+  writeText(f.sensorYaml(), tumviSensorYaml());
+  writeText(f.root / "dso/camchain.yaml", tumviCamchain());
+  writeText(f.root / "mav0/cam1/data.csv", "#timestamp [ns],filename\n1,missing.png\n");  // never read
+  const std::vector<double> cam0 = {kTumviIntrinsics[0], kTumviIntrinsics[1], kTumviIntrinsics[2],
+                                    kTumviIntrinsics[3], kTumviDistortion[0], kTumviDistortion[1],
+                                    kTumviDistortion[2], kTumviDistortion[3]};
+  const auto checkCamera = [&](const camera::Camera& cam) {
+    EXPECT_EQ(cam.modelName(), "kannala_brandt");
+    EXPECT_EQ(cam.width(), 512);
+    EXPECT_EQ(cam.params(), cam0);
+    for (const Eigen::Vector3d& p : testRays()) {
+      Eigen::Vector2d px;
+      ASSERT_TRUE(cam.project(p, &px)) << p.transpose();
+      const Eigen::Vector2d want = equidistantPixel(p, cam0[0], cam0[1], cam0[2], cam0[3], cam0[4], cam0[5],
+                                                    cam0[6], cam0[7]);
+      EXPECT_NEAR(px.x(), want.x(), kPixelTolerance) << p.transpose();
+      EXPECT_NEAR(px.y(), want.y(), kPixelTolerance) << p.transpose();
+    }
+  };
+
+  EurocSequence seq = readEurocSequence(f.root.string());
+  ASSERT_TRUE(seq.calibration.has_value());
+  EXPECT_EQ(seq.calibration_path, (f.root / "dso/camchain.yaml").string());
+  checkCamera(seq.calibration->camera);
+  ASSERT_EQ(seq.images.size(), 2u);
+  // T_body_cam: sensor.yaml's T_BS first; the camchain's T_cam_imu inverted agrees with it.
+  EXPECT_LE((seq.T_body_cam - rigidInverse(tumviTCamImu())).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_EQ(seq.T_body_cam_source, f.sensorYaml().string() + " (T_BS)");
+  EXPECT_EQ(seq.td_s, 0);  // TUM-VI's camchain has no timeshift_cam_imu
+
+  // Without T_BS in sensor.yaml the camchain gives T_body_cam; a T_BS that disagrees is an error.
+  writeText(f.sensorYaml(), "sensor_type: camera\n");
+  seq = readEurocSequence(f.root.string());
+  EXPECT_LE((seq.T_body_cam - rigidInverse(tumviTCamImu())).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_EQ(seq.T_body_cam_source, (f.root / "dso/camchain.yaml").string() + " (cam0.T_cam_imu, inverted)");
+  writeText(f.sensorYaml(), sensorYaml(Eigen::Matrix4d::Identity()));
+  expectContainsAll(eurocErrorOf([&] { readEurocSequence(f.root.string()); }),
+                    {(f.root / "dso/camchain.yaml").string(), "expected the same T_body_cam as"});
+
+  // Without dso/: sensor.yaml's equidistant camera, the same one.
+  writeText(f.sensorYaml(), tumviSensorYaml());
+  fs::remove_all(f.root / "dso");
+  seq = readEurocSequence(f.root.string());
+  ASSERT_TRUE(seq.calibration.has_value());
+  EXPECT_EQ(seq.calibration_path, f.sensorYaml().string());
+  checkCamera(seq.calibration->camera);
+}
+
+TEST(EurocSensorYamlCamera, BadCameraBlockNamesFileKeyAndExpectation) {
+  const Folder f = makeFolder("bad_sensor_camera");
+  const std::string p = f.sensorYaml().string();
+  const std::string base =
+      "T_BS:\n  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\nresolution: [752, 480]\n";
+  const std::string intrinsics = "intrinsics: [458.654, 457.296, 367.215, 248.375]\n";
+  const std::string radtan = "distortion_model: radial-tangential\ndistortion_coefficients: [-0.28, 0.07, 0, 0]\n";
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {base + "camera_model: pinhole\n" + radtan, {p + ": key 'intrinsics': missing, expected 4 numbers [fu, fv, pu, pv]"}},
+      {base + "camera_model: pinhole\nintrinsics: [458.654, 457.296, 367.215]\n" + radtan,
+       {p + ": key 'intrinsics' (line 5): expected 4 numbers [fu, fv, pu, pv] for camera_model pinhole, found 3"}},
+      {base + "camera_model: fisheye\n" + intrinsics + radtan,
+       {p + ": key 'camera_model' (line 4) and key 'distortion_model'", "unsupported combination fisheye+radial-tangential",
+        "pinhole+equidistant"}},
+      {base + "camera_model: pinhole\n" + intrinsics + "distortion_model: plumb_bob\ndistortion_coefficients: [0, 0, 0, 0]\n",
+       {"unsupported combination pinhole+plumb_bob"}},
+      {base + intrinsics + radtan, {p + ": key 'camera_model': missing, expected a string"}},
+      {base + "camera_model: pinhole\n" + intrinsics + "distortion_model: equidistant\ndistortion_coefficients: [0.1, 0.2]\n",
+       {p + ": key 'distortion_coefficients' (line 7): expected 4 numbers [k1, k2, k3, k4] for distortion_model "
+            "equidistant, found 2"}},
+      {"camera_model: pinhole\n" + intrinsics + radtan, {p + ": key 'resolution': missing, expected [width, height]"}},
+      {base + "camera_model: pinhole\nintrinsics: [-458.654, 457.296, 367.215, 248.375]\n" + radtan,
+       {p + ": key 'intrinsics[0]' (fu, line 5): expected fx > 0"}},
+  };
+  for (const auto& [text, parts] : cases) {
+    writeText(f.sensorYaml(), text);
+    expectContainsAll(calibrationErrorOf([&] { readEurocSequence(f.root.string()); }), parts);
+  }
+  // With a calibration in calib/ the block is not read as the camera (palsim's sensor.yaml names
+  // palsim's own model there).
+  writeText(f.sensorYaml(), base + "camera_model: scaramuzza\nintrinsics: [1, 0, 0, 320, 240, -200]\n");
+  expectContainsAll(calibrationErrorOf([&] { readEurocSequence(f.root.string()); }),
+                    {p + ": key 'distortion_model': missing, expected a string"});
+  fs::create_directories(f.root / "calib");
+  fs::copy_file(kBuiltInPal, f.calib("cam0_camodocal.yaml"));
+  EXPECT_EQ(readEurocSequence(f.root.string()).calibration->camera.modelName(), "scaramuzza");
 }
 
 // ----------------------------------------------------------------------------- the real generator
