@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <cmath>
 #include <filesystem>
@@ -195,6 +196,42 @@ TEST_F(FrontendOnSequence, BadImagesNameTheFileAndWhatWasExpected) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("klt_window_px"), std::string::npos);
   }
+}
+
+// TUM-VI's *_16 exports: a 16-bit gray PNG reads as its high byte, whatever the low byte holds; a
+// 16-bit colour image or one of another size is still an error naming the file.
+TEST(FrontendImage, SixteenBitGrayReadsAsItsHighByte) {
+  const fs::path dir = palsim::testing::freshTempDir("palsim_frontend_image", "sixteen");
+  cv::Mat wide(48, 64, CV_16UC1), want(48, 64, CV_8UC1);
+  for (int r = 0; r < wide.rows; ++r)
+    for (int c = 0; c < wide.cols; ++c) {
+      const int high = (r * 64 + c) % 256, low = (r * 31 + c * 17) % 256;  // every high byte, low bytes up to 255
+      wide.at<std::uint16_t>(r, c) = std::uint16_t(high * 256 + low);
+      want.at<std::uint8_t>(r, c) = std::uint8_t(high);
+    }
+  const std::string gray16 = (dir / "gray16.png").string(), color16 = (dir / "color16.png").string();
+  ASSERT_TRUE(cv::imwrite(gray16, wide));
+  ASSERT_TRUE(cv::imwrite(color16, cv::Mat(48, 64, CV_16UC3, cv::Scalar(1, 2, 3))));
+  const cv::Mat got = vio::readFrontendImage(gray16, 64, 48);
+  ASSERT_EQ(got.type(), CV_8UC1);
+  EXPECT_EQ(cv::countNonZero(got != want), 0);
+  // The same bytes as OpenCV's own 16 -> 8 bit reading of the file.
+  EXPECT_EQ(cv::countNonZero(got != cv::imread(gray16, cv::IMREAD_GRAYSCALE)), 0);
+  auto message = [](const std::string& path, int w, int h) {
+    try {
+      vio::readFrontendImage(path, w, h);
+    } catch (const vio::FrontendError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(color16, 64, 48).find(color16 + ": expected an 8-bit single-channel (gray) image, got 3 channel(s) of 16-bit"),
+            std::string::npos)
+      << message(color16, 64, 48);
+  EXPECT_NE(message(gray16, 640, 480).find(gray16 + ": expected 640x480 pixels (the calibration's size), got 64x48"),
+            std::string::npos)
+      << message(gray16, 640, 480);
+  fs::remove_all(dir);
 }
 
 }  // namespace

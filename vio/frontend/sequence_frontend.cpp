@@ -1,6 +1,7 @@
 #include "vio/frontend/sequence_frontend.h"
 
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <opencv2/imgcodecs.hpp>
@@ -8,8 +9,19 @@
 namespace palsim::vio {
 
 cv::Mat readFrontendImage(const std::string& path, int width, int height) {
-  const cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
+  cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (img.empty()) throw FrontendError(path + ": cannot read the image (missing or not an image file)");
+  if (img.type() == CV_16UC1) {
+    // 16-bit gray (TUM-VI's *_16 exports): the high byte, as cv::imread(IMREAD_GRAYSCALE) reads such
+    // a PNG. An exact shift, not convertTo's rounding division, so v * 257 reads back as v.
+    cv::Mat gray(img.rows, img.cols, CV_8UC1);
+    for (int r = 0; r < img.rows; ++r) {
+      const std::uint16_t* in = img.ptr<std::uint16_t>(r);
+      std::uint8_t* out = gray.ptr<std::uint8_t>(r);
+      for (int c = 0; c < img.cols; ++c) out[c] = std::uint8_t(in[c] >> 8);
+    }
+    img = gray;
+  }
   checkFrontendImage(img, path, width, height);
   return img;
 }

@@ -31,8 +31,9 @@ struct SequenceFrontendResult {
   double read_ms = 0;  ///< reading and decoding the images (not part of the front end's time)
 };
 
-/// Reads one image for the front end: 8-bit gray, the calibration's size; FrontendError naming
-/// the file and what was expected otherwise (unreadable, colour, 16-bit, another size).
+/// Reads one image for the front end: 8-bit gray, the calibration's size. A 16-bit gray file (TUM-VI's
+/// *_16 exports) is read as its high byte (v >> 8). FrontendError naming the file and what was
+/// expected otherwise (unreadable, colour, another depth, another size).
 cv::Mat readFrontendImage(const std::string& path, int width, int height);
 
 /// The checks of readFrontendImage on an image from elsewhere (a bag message): 8-bit one channel,
