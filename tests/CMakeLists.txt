@@ -99,8 +99,9 @@ endif()
 palsim_add_test(eval_tests SOURCES eval/track_truth_test.cpp
                 DEPS palsim_eval palsim_render palsim_scenes palsim_sequence palsim_io palsim_trajectories
                      opencv_core opencv_imgcodecs)
-# `palsim vio track` through the real binary: scored line, re-scoring its own file, overlays, band, errors.
-palsim_add_test(vio_cli_tests SOURCES cli/vio_cli_test.cpp)
+# `palsim vio track` and `palsim vio` through the real binary: scored line, re-scoring its own file, overlays,
+# band, errors; TUM-VI's layout (16-bit PNGs, dso/) against palsim's, Kalibr imu yaml noise.
+palsim_add_test(vio_cli_tests SOURCES cli/vio_cli_test.cpp DEPS opencv_core opencv_imgcodecs)
 add_dependencies(vio_cli_tests palsim)
 
 # vio/backend: marginalization prior (exact on linear problems, consistent on the pose manifold) and the

@@ -182,7 +182,7 @@ void visit(VioConfig& c, V& v) {
 
   vio::ImuNoise& n = c.estimator.imu_noise;
   v.section("imu", "IMU noise (continuous time, Kalibr / EuRoC sensor.yaml units) and gravity.");
-  v("noise_from_sequence", c.noise_from_sequence, "use the sequence's IMU noise when it has one (a folder's mav0/imu0/sensor.yaml, a bag's LF-VIO / VINS config keys)");
+  v("noise_from_sequence", c.noise_from_sequence, "use the sequence's IMU noise when it has one (a folder's mav0/imu0/sensor.yaml, else a Kalibr imu yaml beside its Kalibr camchain; a bag's LF-VIO / VINS config keys, else that imu yaml; --imu-calib always wins)");
   v("acc_n", n.acc_n, "accelerometer noise density [m/s^2/sqrt(Hz)]");
   v("gyr_n", n.gyr_n, "gyroscope noise density [rad/s/sqrt(Hz)]");
   v("acc_w", n.acc_w, "accelerometer bias random walk [m/s^3/sqrt(Hz)]");

@@ -43,6 +43,7 @@ struct VioCliOptions {
   std::string seq;
   std::string config;
   std::string calib;
+  std::string imu_calib;
   std::string image_topic, imu_topic;
   std::string band;
   std::string frames;
@@ -68,14 +69,20 @@ bool isBagFile(const std::string& path) {
 
 // What a bag run takes from the calibration file beside the calibration itself: an LF-VIO / VINS
 // config's image_topic, imu_topic and IMU noise keys (acc_n gyr_n acc_w gyr_w, VINS's per-sample
-// convention), a Kalibr camchain's cam0.rostopic. Empty / absent for what the file does not hold.
+// convention), a Kalibr camchain's cam0.rostopic; and the Kalibr imu yaml (--imu-calib, else the one
+// beside a Kalibr camchain) with its rostopic. Empty / absent for what the files do not hold.
 struct CalibExtras {
   std::string image_topic, imu_topic;
   std::optional<std::array<double, 4>> vins_noise;  ///< acc_n, gyr_n, acc_w, gyr_w
+  std::string imu_yaml, imu_yaml_topic;
 };
 
-CalibExtras readCalibExtras(const std::string& calib) {
+std::string kalibrImuBeside(const std::string& calib);
+
+CalibExtras readCalibExtras(const std::string& calib, const std::string& imu_calib) {
   CalibExtras x;
+  x.imu_yaml = imu_calib.empty() ? kalibrImuBeside(calib) : imu_calib;
+  if (!x.imu_yaml.empty()) x.imu_yaml_topic = io::readImuNoiseYaml(x.imu_yaml)->rostopic;
   const io::CalibrationFormat format = io::detectFormat(calib);
   if (format == io::CalibrationFormat::kKalibrYaml) {
     const YAML::Node n = YAML::LoadFile(calib)["cam0"]["rostopic"];
@@ -123,7 +130,8 @@ std::unique_ptr<rosbag_io::SequenceBagReader> openSequenceBag(const VioCliOption
   const std::string image_topic =
       chooseTopic(o.seq, o.image_topic, extras.image_topic, "sensor_msgs/Image", "--image-topic", "image_topic");
   const std::string imu_topic =
-      chooseTopic(o.seq, o.imu_topic, extras.imu_topic, "sensor_msgs/Imu", "--imu-topic", "imu_topic");
+      chooseTopic(o.seq, o.imu_topic, extras.imu_topic.empty() ? extras.imu_yaml_topic : extras.imu_topic,
+                  "sensor_msgs/Imu", "--imu-topic", "imu_topic (or the Kalibr imu yaml's rostopic)");
   auto bag = std::make_unique<rosbag_io::SequenceBagReader>(o.seq, image_topic, imu_topic);
   seq->imu.reserve(bag->imu().size());
   for (const rosbag_io::ImuSample& s : bag->imu()) seq->imu.push_back({s.t_ns, s.gyro_radps, s.accel_mps2});
@@ -158,37 +166,38 @@ bool readVinsNoise(const std::string& calib, const CalibExtras& extras, const st
   return true;
 }
 
-// The IMU noise of a EuRoC sensor.yaml (Kalibr units), when SEQ has one with all four keys.
-bool readSensorNoise(const std::string& path, vio::ImuNoise* noise, std::string* source) {
-  if (!fs::exists(path)) return false;
-  YAML::Node n;
-  try {
-    n = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw InputError(path + ": not valid YAML: " + e.what());
-  }
-  const char* keys[] = {"accelerometer_noise_density", "gyroscope_noise_density", "accelerometer_random_walk",
-                        "gyroscope_random_walk"};
-  double v[4];
-  for (int k = 0; k < 4; ++k) {
-    if (!n[keys[k]]) return false;
-    try {
-      v[k] = n[keys[k]].as<double>();
-    } catch (const YAML::Exception&) {
-      throw InputError(path + ":" + std::to_string(n[keys[k]].Mark().line + 1) + ": " + keys[k] + ": expected a number");
-    }
-  }
-  // A noise-free simulated IMU writes zeros; the estimator still needs weights: keep the config's.
-  if (!(v[0] > 0 && v[1] > 0 && v[2] > 0 && v[3] > 0)) {
+// The IMU noise of a Kalibr imu yaml (flat or under imu0:) or of EuRoC's imu0/sensor.yaml, both in
+// Kalibr units. `required`: the file must exist and hold the four keys (--imu-calib, a Kalibr imu yaml
+// found beside the camchain); otherwise a missing file or one without them is no source. Returns
+// whether the file was the source, zero noise included (a noise-free simulated IMU writes zeros; the
+// estimator still needs weights, so the config's are kept and the source says why).
+bool readImuYamlNoise(const std::string& path, bool required, vio::ImuNoise* noise, std::string* source) {
+  if (!required && !fs::exists(path)) return false;
+  const std::optional<io::ImuNoiseYaml> y = io::readImuNoiseYaml(path, required);
+  if (!y) return false;
+  if (!(y->accelerometer_noise_density > 0 && y->gyroscope_noise_density > 0 && y->accelerometer_random_walk > 0 &&
+        y->gyroscope_random_walk > 0)) {
     *source = "the configuration (" + path + " has zero noise: a noise-free IMU)";
-    return false;
+    return true;
   }
-  noise->acc_n = v[0];
-  noise->gyr_n = v[1];
-  noise->acc_w = v[2];
-  noise->gyr_w = v[3];
+  noise->acc_n = y->accelerometer_noise_density;
+  noise->gyr_n = y->gyroscope_noise_density;
+  noise->acc_w = y->accelerometer_random_walk;
+  noise->gyr_w = y->gyroscope_random_walk;
   *source = path;
   return true;
+}
+
+// The Kalibr imu yaml that goes with a Kalibr camchain: in the camchain's folder, the first of
+// imu.yaml, imu0.yaml, imu_config.yaml (TUM-VI's dso/), kalibr_imu.yaml (palsim's calib/). "" when
+// `calib` is not a Kalibr camchain or none is there.
+std::string kalibrImuBeside(const std::string& calib) {
+  if (calib.empty() || !fs::is_regular_file(calib) || io::detectFormat(calib) != io::CalibrationFormat::kKalibrYaml)
+    return "";
+  const fs::path dir = fs::path(calib).parent_path();
+  for (const char* name : {"imu.yaml", "imu0.yaml", "imu_config.yaml", "kalibr_imu.yaml"})
+    if (fs::is_regular_file(dir / name)) return (dir / name).string();
+  return "";
 }
 
 std::string fmt(double x) {
@@ -307,17 +316,35 @@ void runVioCommand(const VioCliOptions& o) {
   if (isBagFile(o.seq)) {
     if (o.calib.empty())
       throw InputError(o.seq + ": a bag needs --calib FILE (LF-VIO / VINS config, camodocal yaml, Kalibr camchain or OCamCalib)");
-    const CalibExtras extras = readCalibExtras(o.calib);
+    const CalibExtras extras = readCalibExtras(o.calib, o.imu_calib);
     bag = openSequenceBag(o, extras, &seq);
-    if (cfg.noise_from_sequence) readVinsNoise(o.calib, extras, seq.imu, &cfg.estimator.imu_noise, &noise_source);
+    // The IMU noise: --imu-calib, else the LF-VIO / VINS config's keys, else a Kalibr imu yaml beside
+    // the camchain.
+    if (!o.imu_calib.empty()) {
+      readImuYamlNoise(o.imu_calib, true, &cfg.estimator.imu_noise, &noise_source);
+    } else if (cfg.noise_from_sequence &&
+               !readVinsNoise(o.calib, extras, seq.imu, &cfg.estimator.imu_noise, &noise_source) &&
+               !extras.imu_yaml.empty()) {
+      readImuYamlNoise(extras.imu_yaml, true, &cfg.estimator.imu_noise, &noise_source);
+    }
   } else {
     if (!o.image_topic.empty() || !o.imu_topic.empty())
       throw InputError(o.seq + ": --image-topic and --imu-topic are for ROS bags (SEQ.bag), not folders");
     seq = io::readEurocSequence(o.seq, {}, o.calib);
-    if (cfg.noise_from_sequence)
-      readSensorNoise((fs::path(o.seq) / "mav0/imu0/sensor.yaml").string(), &cfg.estimator.imu_noise, &noise_source);
+    // The IMU noise: --imu-calib, else mav0/imu0/sensor.yaml, else a Kalibr imu yaml beside the
+    // Kalibr camchain the camera came from (--calib, calib/, TUM-VI's dso/).
+    const std::string sensor_yaml = (fs::path(o.seq) / "mav0/imu0/sensor.yaml").string();
+    if (!o.imu_calib.empty()) {
+      readImuYamlNoise(o.imu_calib, true, &cfg.estimator.imu_noise, &noise_source);
+    } else if (cfg.noise_from_sequence && !readImuYamlNoise(sensor_yaml, false, &cfg.estimator.imu_noise, &noise_source)) {
+      const bool camera_from_sensor_yaml = seq.calibration_path == (fs::path(o.seq) / "mav0/cam0/sensor.yaml").string();
+      const std::string beside = camera_from_sensor_yaml ? "" : kalibrImuBeside(seq.calibration_path);
+      if (!beside.empty()) readImuYamlNoise(beside, true, &cfg.estimator.imu_noise, &noise_source);
+    }
   }
-  if (!seq.calibration) throw InputError(o.seq + ": no calibration (SEQ/calib/ or --calib FILE)");
+  if (!seq.calibration)
+    throw InputError(o.seq + ": no calibration (SEQ/calib/, SEQ/dso/camchain.yaml, a camera in "
+                     "SEQ/mav0/cam0/sensor.yaml, or --calib FILE)");
   if (o.td) {
     if (!std::isfinite(*o.td) || std::abs(*o.td) > 1)
       throw InputError("--td: expected a time offset in [-1, 1] s, got " + std::to_string(*o.td));
@@ -353,10 +380,11 @@ void runVioCommand(const VioCliOptions& o) {
   if (bag) so.image_source = [&bag](std::int64_t k) { return bag->image(std::size_t(k)); };
   const auto& cam = seq.calibration->camera;
   std::printf("palsim vio: %s, %zu images %dx%d, %zu IMU samples; calibration %s; T_body_cam from %s; td %.6f s from %s; "
-              "IMU noise from %s\n",
+              "IMU noise from %s (acc_n %.9g, gyr_n %.9g, acc_w %.9g, gyr_w %.9g)\n",
               o.seq.c_str(), seq.images.size(), cam.width(), cam.height(), seq.imu.size(), seq.calibration_path.c_str(),
               seq.T_body_cam_source.empty() ? "(identity)" : seq.T_body_cam_source.c_str(), seq.td_s,
-              seq.td_source.empty() ? "(0)" : seq.td_source.c_str(), noise_source.c_str());
+              seq.td_source.empty() ? "(0)" : seq.td_source.c_str(), noise_source.c_str(), cfg.estimator.imu_noise.acc_n,
+              cfg.estimator.imu_noise.gyr_n, cfg.estimator.imu_noise.acc_w, cfg.estimator.imu_noise.gyr_w);
   if (bag) std::printf("  from the bag's topics %s (images) and %s (IMU)\n", bag->imageTopic().c_str(), bag->imuTopic().c_str());
   std::fflush(stdout);
   ProgressBar bar("vio", "frames");
@@ -426,7 +454,8 @@ void runBenchVio(const BenchVioOptions& b) {
   if (!seq.calibration) throw InputError(b.seq + ": no calibration in calib/");
   std::string noise_source;
   if (cfg.noise_from_sequence)
-    readSensorNoise((fs::path(b.seq) / "mav0/imu0/sensor.yaml").string(), &cfg.estimator.imu_noise, &noise_source);
+    readImuYamlNoise((fs::path(b.seq) / "mav0/imu0/sensor.yaml").string(), false, &cfg.estimator.imu_noise,
+                     &noise_source);
   const auto& cam = seq.calibration->camera;
   const std::size_t n = b.frames > 0 ? std::min<std::size_t>(seq.images.size(), std::size_t(b.frames)) : seq.images.size();
   std::vector<cv::Mat> images;
@@ -459,13 +488,22 @@ void runBenchVio(const BenchVioOptions& b) {
 void addVioRun(CLI::App& app, CLI::App* vio) {
   auto o = std::make_shared<VioCliOptions>();
   vio->require_subcommand(0, 1);
-  vio->add_option("SEQ", o->seq, "Sequence folder (EuRoC layout; palsim sequences carry ground truth) or ROS1 bag (SEQ.bag, with --calib)");
+  vio->add_option("SEQ", o->seq,
+                  "Sequence folder in the EuRoC / ASL layout (palsim's, EuRoC's, TUM-VI's euroc/dso export; palsim "
+                  "sequences carry ground truth) or ROS1 bag (SEQ.bag, with --calib)");
   vio->add_option("--config,-c", o->config, "vio.yaml with the estimator's options (defaults: config/vio/vio.yaml)");
-  vio->add_option("--calib", o->calib, "Calibration file instead of SEQ/calib/ (camodocal, LF-VIO config, Kalibr, OCamCalib)");
+  vio->add_option("--calib", o->calib,
+                  "Calibration file instead of SEQ/calib/, SEQ/dso/camchain.yaml or SEQ/mav0/cam0/sensor.yaml's camera "
+                  "(camodocal, LF-VIO config, Kalibr camchain, OCamCalib)");
+  vio->add_option("--imu-calib", o->imu_calib,
+                  "Kalibr imu yaml (accelerometer_noise_density, ... flat or under imu0:) for the IMU noise, instead of "
+                  "SEQ/mav0/imu0/sensor.yaml or the imu.yaml / imu0.yaml / imu_config.yaml / kalibr_imu.yaml beside a "
+                  "Kalibr camchain; its rostopic names a bag's IMU topic when nothing else does");
   vio->add_option("--image-topic", o->image_topic,
                   "Bag: sensor_msgs/Image topic (default: the calibration file's image_topic, else the bag's only one)");
   vio->add_option("--imu-topic", o->imu_topic,
-                  "Bag: sensor_msgs/Imu topic (default: the calibration file's imu_topic, else the bag's only one)");
+                  "Bag: sensor_msgs/Imu topic (default: the calibration file's imu_topic, else the Kalibr imu yaml's "
+                  "rostopic, else the bag's only one)");
   vio->add_option("--band", o->band, "Valid band MIN:MAX in degrees from the optical axis (default: the calibration's)");
   vio->add_option("--frames", o->frames, "Frames A:B of the image list (B exclusive)");
   vio->add_option("--td", o->td,

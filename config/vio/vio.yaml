@@ -93,7 +93,7 @@ init:
 
 # IMU noise (continuous time, Kalibr / EuRoC sensor.yaml units) and gravity.
 imu:
-  # use the sequence's IMU noise when it has one (a folder's mav0/imu0/sensor.yaml, a bag's LF-VIO / VINS config keys)
+  # use the sequence's IMU noise when it has one (a folder's mav0/imu0/sensor.yaml, else a Kalibr imu yaml beside its Kalibr camchain; a bag's LF-VIO / VINS config keys, else that imu yaml; --imu-calib always wins)
   noise_from_sequence: true
   # accelerometer noise density [m/s^2/sqrt(Hz)]
   acc_n: 0.002

@@ -12,6 +12,10 @@
 #include <vector>
 #include <sstream>
 #include <string>
+#include <utility>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "tests/cli/cli_run.h"
 #include "tests/test_files.h"
@@ -320,6 +324,170 @@ TEST(VioRunCli, BadConfigNamesFileLineAndKeyAndWritesNothing) {
   EXPECT_FALSE(fs::exists(dir / "out"));
   const auto r3 = runPalsim("vio " + (dir / "no_such_sequence").string());
   EXPECT_NE(r3.exit_code, 0);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+
+namespace {
+
+// `palsim vio` on a TUM-VI-style folder: a rendered Kannala-Brandt sequence (TUM-VI's cam0 at
+// 512x512) re-laid out as TUM-VI's euroc/dso export ships it. 8 s: with this motion the fisheye's
+// window first initializes after about 5.6 s (4 s are not enough).
+const char* kTumviConfig = R"(name: vio_tumvi_cli_test
+seed: 13
+scene: {room_texture_size: 512}
+calibration: PALSIM_SOURCE/config/calib/tumvi_512_cam0_kalibr.yaml
+trajectory: {type: palvio_motion, duration_s: 8.0, seed: 7}
+camera: {rate_hz: 20, spp: 1, write_depth: false}
+)";
+
+// "key: value" of a flat line of a palsim sensor.yaml.
+std::string yamlLine(const std::string& text, const std::string& key) {
+  const std::size_t a = text.find("\n" + key + ":");
+  EXPECT_NE(a, std::string::npos) << key;
+  const std::size_t v = a + key.size() + 2, e = text.find_first_of("#\n", v);
+  std::string value = text.substr(v, e - v);
+  while (!value.empty() && (value.front() == ' ')) value.erase(0, 1);
+  while (!value.empty() && (value.back() == ' ')) value.pop_back();
+  return value;
+}
+
+// The Kalibr imu yaml of `imu_sensor_yaml`'s noise: flat (TUM-VI's dso/imu_config.yaml) or nested.
+std::string kalibrImuYaml(const std::string& imu_sensor_yaml, bool nested) {
+  const std::string in = nested ? "  " : "";
+  std::string s = nested ? "%YAML:1.0\nimu0:\n" : "";
+  for (const char* k : {"accelerometer_noise_density", "accelerometer_random_walk", "gyroscope_noise_density",
+                        "gyroscope_random_walk"})
+    s += in + k + ": " + yamlLine(imu_sensor_yaml, k) + "\n";
+  return s + in + "rostopic: /imu0\n" + in + "update_rate: 200.0\n";
+}
+
+// seq (palsim's layout) as TUM-VI's dataset-<name>_512_16: 16-bit PNGs (v * 257: the high byte is v),
+// cam0/sensor.yaml with T_BS and the camera in EuRoC's form (pinhole + equidistant), a cam1 that
+// must not be read, dso/camchain.yaml (the Kalibr camchain: T_cam_imu, timeshift_cam_imu),
+// dso/imu_config.yaml (flat Kalibr imu yaml), no imu0/sensor.yaml, no palsim ground truth.
+fs::path tumviLayout(const fs::path& seq, const fs::path& dir) {
+  const fs::path t = dir / "dataset-room1_512_16";
+  fs::create_directories(t / "mav0/cam0/data");
+  fs::create_directories(t / "mav0/cam1/data");
+  fs::create_directories(t / "mav0/imu0");
+  fs::create_directories(t / "dso");
+  fs::copy_file(seq / "mav0/cam0/data.csv", t / "mav0/cam0/data.csv");
+  std::ofstream(t / "mav0/cam1/data.csv") << "#timestamp [ns],filename\n1,not_there.png\n";
+  for (const auto& e : fs::directory_iterator(seq / "mav0/cam0/data")) {
+    const cv::Mat gray = cv::imread(e.path().string(), cv::IMREAD_UNCHANGED);
+    EXPECT_EQ(gray.type(), CV_8UC1) << e.path();
+    cv::Mat wide;
+    gray.convertTo(wide, CV_16U, 257);  // exact: v * 257 <= 65535
+    EXPECT_TRUE(cv::imwrite((t / "mav0/cam0/data" / e.path().filename()).string(), wide));
+  }
+  fs::copy_file(seq / "mav0/imu0/data.csv", t / "mav0/imu0/data.csv");
+  const std::string sensor = fileText(seq / "mav0/cam0/sensor.yaml");
+  // palsim's camera lines (its own model names) replaced by EuRoC's / TUM-VI's camera block, with
+  // the digits of the calibration the sequence was rendered with.
+  std::ofstream(t / "mav0/cam0/sensor.yaml")
+      << sensor.substr(0, sensor.find("camera_model:"))
+      << "camera_model: pinhole\nintrinsics: [190.97847715128717, 190.9733070521226, 254.93170605935475, "
+         "256.8974428996504] #fu, fv, cu, cv\ndistortion_model: equidistant\ndistortion_coefficients: "
+         "[0.0034823894022493434, 0.0007150348452162257, -0.0020532361418706202, 0.00020293673591811182]\n";
+  fs::copy_file(seq / "calib/kalibr_camchain_imucam.yaml", t / "dso/camchain.yaml");
+  std::ofstream(t / "dso/imu_config.yaml") << kalibrImuYaml(fileText(seq / "mav0/imu0/sensor.yaml"), false);
+  std::ofstream(t / "mav0/mocap0_not_read.csv") << "#timestamp [ns], p_RS_R_x [m]\n";
+  return t;
+}
+
+// The TUM-VI layout runs and gives the trajectory of the palsim layout byte for byte (same camera
+// read through the same Kalibr table, same T_body_cam and td, images equal after >> 8, the noise of
+// dso/imu_config.yaml equal to sensor.yaml's); without dso/, sensor.yaml's equidistant camera with
+// --td and --imu-calib (flat form) does too.
+TEST(VioRunCli, TumviLayoutRunsLikeThePalsimLayout) {
+  const fs::path seq = generatedSequence("vio_tumvi_cli_test_v2", kTumviConfig);
+  const fs::path dir = palsim::testing::freshTempDir("palsim_vio_run", "tumvi");
+  const fs::path t = tumviLayout(seq, dir);
+
+  const auto ref = runPalsim("vio " + seq.string() + " --calib " + (seq / "calib/kalibr_camchain_imucam.yaml").string() +
+                             " --out " + (dir / "ref" / "est.tum").string() + " -q");
+  ASSERT_EQ(ref.exit_code, 0) << ref.out;
+  EXPECT_GT(dataLines(dir / "ref" / "est.tum"), 15u) << ref.out;
+
+  const auto r = runPalsim("vio " + t.string() + " --out " + (dir / "tumvi" / "est.tum").string() + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("calibration " + (t / "dso/camchain.yaml").string()), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("T_body_cam from " + (t / "mav0/cam0/sensor.yaml").string() + " (T_BS)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("td -0.008000 s from " + (t / "dso/camchain.yaml").string()), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("IMU noise from " + (t / "dso/imu_config.yaml").string() + " (acc_n "), std::string::npos) << r.out;
+  EXPECT_EQ(dataLines(dir / "tumvi" / "frames.csv"), 160u);
+  EXPECT_EQ(fileText(dir / "tumvi" / "est.tum"), fileText(dir / "ref" / "est.tum"));
+
+  // No dso/: the camera is sensor.yaml's; td and the noise given on the command line.
+  fs::rename(t / "dso", dir / "dso_aside");
+  const auto s = runPalsim("vio " + t.string() + " --td -0.008 --imu-calib " + (dir / "dso_aside/imu_config.yaml").string() +
+                           " --out " + (dir / "sensor" / "est.tum").string() + " -q");
+  ASSERT_EQ(s.exit_code, 0) << s.out;
+  EXPECT_NE(s.out.find("calibration " + (t / "mav0/cam0/sensor.yaml").string()), std::string::npos) << s.out;
+  EXPECT_NE(s.out.find("IMU noise from " + (dir / "dso_aside/imu_config.yaml").string()), std::string::npos) << s.out;
+  EXPECT_EQ(fileText(dir / "sensor" / "est.tum"), fileText(dir / "ref" / "est.tum"));
+  fs::remove_all(dir);
+}
+
+// --imu-calib in both Kalibr forms sets the noise the run prints and writes into vio.yaml (here
+// values that differ from sensor.yaml's); a bad value is an error naming the file and the key, with
+// nothing written.
+TEST(VioRunCli, KalibrImuYamlSetsTheNoiseOrIsRejected) {
+  const fs::path seq = runSequenceDir();
+  const fs::path dir = palsim::testing::freshTempDir("palsim_vio_run", "imu_calib");
+  const std::string flat =
+      "accelerometer_noise_density: 0.0028\naccelerometer_random_walk: 0.00086\ngyroscope_noise_density: 0.00016\n"
+      "gyroscope_random_walk: 0.000022\nrostopic: /imu0\nupdate_rate: 200.0\n";
+  std::ofstream(dir / "imu_flat.yaml") << flat;
+  std::ofstream(dir / "imu_nested.yaml") << "%YAML:1.0\nimu0:\n  T_i_b:\n  - [1.0, 0.0, 0.0, 0.0]\n  - [0.0, 1.0, 0.0, 0.0]\n"
+                                            "  - [0.0, 0.0, 1.0, 0.0]\n  - [0.0, 0.0, 0.0, 1.0]\n"
+                                            "  accelerometer_noise_density: 0.0031\n  accelerometer_random_walk: 0.0009\n"
+                                            "  gyroscope_noise_density: 0.00019\n  gyroscope_random_walk: 0.000025\n"
+                                            "  model: calibrated\n  rostopic: /imu0\n  time_offset: 0.0\n  update_rate: 200.0\n";
+  for (const auto& [file, values] : std::vector<std::pair<std::string, std::vector<std::string>>>{
+           {"imu_flat.yaml", {"0.0028", "0.00016", "0.00086", "2.2e-05"}},
+           {"imu_nested.yaml", {"0.0031", "0.00019", "0.0009", "2.5e-05"}}}) {
+    const fs::path out = dir / ("run_" + file);
+    const auto r = runPalsim("vio " + seq.string() + " --imu-calib " + (dir / file).string() + " --frames 0:10 --out " +
+                             (out / "est.tum").string() + " -q");
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    EXPECT_NE(r.out.find("IMU noise from " + (dir / file).string() + " (acc_n " + values[0] + ", gyr_n " + values[1] +
+                         ", acc_w " + values[2] + ", gyr_w " + values[3] + ")"),
+              std::string::npos)
+        << r.out;
+    const std::string resolved = fileText(out / "vio.yaml");
+    EXPECT_NE(resolved.find("acc_n: " + values[0]), std::string::npos) << resolved;
+    EXPECT_NE(resolved.find("gyr_w: " + values[3]), std::string::npos) << resolved;
+  }
+  for (const auto& [from, to, what] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"gyroscope_noise_density: 0.00016", "gyroscope_noise_density: -0.00016",
+            "key 'gyroscope_noise_density' (line 3): expected a noise density or random walk >= 0"},
+           {"accelerometer_random_walk: 0.00086", "accelerometer_random_walk: lots",
+            "key 'accelerometer_random_walk' (line 2): expected a number, found 'lots'"},
+           {"gyroscope_random_walk: 0.000022\n", "", "key 'gyroscope_random_walk': missing"},
+           {"update_rate: 200.0", "update_rate: 0", "key 'update_rate' (line 6): expected a rate > 0 [Hz]"}}) {
+    std::string text = flat;
+    text.replace(text.find(from), from.size(), to);
+    std::ofstream(dir / "bad.yaml") << text;
+    const auto b = runPalsim("vio " + seq.string() + " --imu-calib " + (dir / "bad.yaml").string() + " --out " +
+                             (dir / "bad" / "est.tum").string() + " -q");
+    EXPECT_NE(b.exit_code, 0) << what;
+    EXPECT_NE(b.out.find((dir / "bad.yaml").string() + ": " + what), std::string::npos) << b.out;
+    EXPECT_FALSE(fs::exists(dir / "bad"));
+  }
+  // A bag: with a calibration that names no IMU topic (camodocal), the imu yaml's rostopic is the
+  // one read (here one the bag does not have, so the run stops naming it).
+  std::string wrong_topic = flat;
+  wrong_topic.replace(wrong_topic.find("rostopic: /imu0"), 15, "rostopic: /imu_not_there");
+  std::ofstream(dir / "topic.yaml") << wrong_topic;
+  const auto t = runPalsim("vio " + (seq / "vio_run_cli_test.bag").string() + " --calib " +
+                           (seq / "calib/cam0_camodocal.yaml").string() + " --imu-calib " + (dir / "topic.yaml").string() +
+                           " --out " + (dir / "bag" / "est.tum").string() + " -q");
+  EXPECT_NE(t.exit_code, 0);
+  EXPECT_NE(t.out.find("/imu_not_there"), std::string::npos) << t.out;
+  EXPECT_FALSE(fs::exists(dir / "bag"));
   fs::remove_all(dir);
 }
 

@@ -798,15 +798,18 @@ TEST_F(CalibrationIoTest, ReadsKalibrImuYamlInBothForms) {
                                      "accelerometer_random_walk:   0.00086    # m/s^2.5\n"
                                      "gyroscope_noise_density:     0.00016    # rad/s^0.5\n"
                                      "gyroscope_random_walk:       0.000022   # rad/s^1.5\n");
-  const std::optional<ImuNoiseYaml> a = readImuNoiseYaml(flat);
-  ASSERT_TRUE(a.has_value());
-  EXPECT_EQ(a->accelerometer_noise_density, 0.0028);
-  EXPECT_EQ(a->accelerometer_random_walk, 0.00086);
-  EXPECT_EQ(a->gyroscope_noise_density, 0.00016);
-  EXPECT_EQ(a->gyroscope_random_walk, 0.000022);
-  EXPECT_EQ(a->rostopic, "/imu0");
-  EXPECT_EQ(a->update_rate_hz, 200.0);
-  EXPECT_EQ(a->key_prefix, "");
+  // What was read, field by field: acc_n, acc_w, gyr_n, gyr_w, rostopic, update_rate, key prefix.
+  const auto expectRead = [](const std::optional<ImuNoiseYaml>& y, const std::vector<double>& noise,
+                             const std::string& topic, std::optional<double> rate, const std::string& prefix) {
+    ASSERT_TRUE(y.has_value());
+    EXPECT_EQ((std::vector<double>{y->accelerometer_noise_density, y->accelerometer_random_walk,
+                                   y->gyroscope_noise_density, y->gyroscope_random_walk}),
+              noise);
+    EXPECT_EQ(y->rostopic, topic);
+    EXPECT_EQ(y->update_rate_hz, rate);
+    EXPECT_EQ(y->key_prefix, prefix);
+  };
+  expectRead(readImuNoiseYaml(flat), {0.0028, 0.00086, 0.00016, 0.000022}, "/imu0", 200.0, "");
 
   const std::string nested = writeText(
       "imu.yaml",
@@ -815,15 +818,7 @@ TEST_F(CalibrationIoTest, ReadsKalibrImuYamlInBothForms) {
       "  accelerometer_noise_density: 2.0000e-3\n  accelerometer_random_walk: 3.0000e-3\n"
       "  gyroscope_noise_density: 1.6968e-04\n  gyroscope_random_walk: 1.9393e-05\n"
       "  model: calibrated\n  rostopic: /snappy_imu\n  time_offset: 0.0\n  update_rate: 1000.0\n");
-  const std::optional<ImuNoiseYaml> b = readImuNoiseYaml(nested);
-  ASSERT_TRUE(b.has_value());
-  EXPECT_EQ(b->accelerometer_noise_density, 2.0e-3);
-  EXPECT_EQ(b->accelerometer_random_walk, 3.0e-3);
-  EXPECT_EQ(b->gyroscope_noise_density, 1.6968e-04);
-  EXPECT_EQ(b->gyroscope_random_walk, 1.9393e-05);
-  EXPECT_EQ(b->rostopic, "/snappy_imu");
-  EXPECT_EQ(b->update_rate_hz, 1000.0);
-  EXPECT_EQ(b->key_prefix, "imu0.");
+  expectRead(readImuNoiseYaml(nested), {2.0e-3, 3.0e-3, 1.6968e-04, 1.9393e-05}, "/snappy_imu", 1000.0, "imu0.");
 
   // EuRoC's imu0/sensor.yaml: the same four keys, no topic, no update_rate (rate_hz is EuRoC's).
   const std::string euroc = writeText(
@@ -834,11 +829,8 @@ TEST_F(CalibrationIoTest, ReadsKalibrImuYamlInBothForms) {
       "gyroscope_random_walk: 1.9393e-05       # [ rad / s^2 / sqrt(Hz) ]\n"
       "accelerometer_noise_density: 2.0000e-3  # [ m / s^2 / sqrt(Hz) ]\n"
       "accelerometer_random_walk: 3.0000e-3    # [ m / s^3 / sqrt(Hz) ]\n");
-  const std::optional<ImuNoiseYaml> c = readImuNoiseYaml(euroc, /*require_noise=*/false);
-  ASSERT_TRUE(c.has_value());
-  EXPECT_EQ(c->gyroscope_random_walk, 1.9393e-05);
-  EXPECT_EQ(c->rostopic, "");
-  EXPECT_FALSE(c->update_rate_hz.has_value());
+  expectRead(readImuNoiseYaml(euroc, /*require_noise=*/false), {2.0e-3, 3.0e-3, 1.6968e-04, 1.9393e-05}, "",
+             std::nullopt, "");
   // A file without the noise keys is no source when they are not required.
   EXPECT_FALSE(readImuNoiseYaml(writeText("no_noise.yaml", "sensor_type: imu\nrate_hz: 200\n"), false));
 }

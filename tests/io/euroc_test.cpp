@@ -43,18 +43,23 @@ std::string shortest(double v) {
   return std::string(buf, r.ptr);
 }
 
-// The message of the EurocError f throws ("" and a test failure if it throws none).
-std::string eurocErrorOf(const std::function<void()>& f) {
+// The message of the error E that f throws ("" and a test failure if it throws none or another).
+template <typename E>
+std::string errorOf(const std::function<void()>& f, const char* name) {
   try {
     f();
-  } catch (const EurocError& e) {
+  } catch (const E& e) {
     return e.what();
   } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected a EurocError, got: " << e.what();
+    ADD_FAILURE() << "expected a " << name << ", got: " << e.what();
     return "";
   }
-  ADD_FAILURE() << "expected a EurocError, nothing was thrown";
+  ADD_FAILURE() << "expected a " << name << ", nothing was thrown";
   return "";
+}
+std::string eurocErrorOf(const std::function<void()>& f) { return errorOf<EurocError>(f, "EurocError"); }
+std::string calibrationErrorOf(const std::function<void()>& f) {
+  return errorOf<CalibrationError>(f, "CalibrationError");
 }
 
 void expectContainsAll(const std::string& msg, const std::vector<std::string>& parts) {
@@ -581,20 +586,6 @@ TEST(EurocSequence, CalibrationFromCalibFolderAndOverride) {
 }
 
 // ----------------------------------------------------------------------------- EuRoC / TUM-VI cameras
-
-// The message of the CalibrationError f throws ("" and a test failure if it throws none).
-std::string calibrationErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const CalibrationError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected a CalibrationError, got: " << e.what();
-    return "";
-  }
-  ADD_FAILURE() << "expected a CalibrationError, nothing was thrown";
-  return "";
-}
 
 // Pinhole + radtan written out (OpenCV's / Kalibr's radtan with k1 k2 p1 p2), for the EuRoC camera.
 Eigen::Vector2d radtanPixel(const Eigen::Vector3d& p, double fu, double fv, double cu, double cv, double k1,
