@@ -385,6 +385,8 @@ struct GeneratedCase {
   double bound_scale = 1;
 };
 
+void PrintTo(const GeneratedCase& c, std::ostream* os) { *os << c.name; }
+
 class HardSequences : public ::testing::TestWithParam<GeneratedCase> {};
 
 TEST_P(HardSequences, HoldUp) {
