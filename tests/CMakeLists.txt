@@ -104,6 +104,11 @@ palsim_add_test(eval_tests SOURCES eval/track_truth_test.cpp
 palsim_add_test(vio_cli_tests SOURCES cli/vio_cli_test.cpp DEPS opencv_core opencv_imgcodecs)
 add_dependencies(vio_cli_tests palsim)
 
+# palsim experiment: a small sweep and Table II end to end, the collector bit for bit, a killed
+# experiment resuming, the jobs file through GNU parallel.
+palsim_add_test(experiment_cli_tests SOURCES cli/experiment_cli_test.cpp DEPS nlohmann_json::nlohmann_json)
+add_dependencies(experiment_cli_tests palsim)
+
 # vio/backend: marginalization prior (exact on linear problems, consistent on the pose manifold) and the
 # tangent-plane bearing factor (zero at truth, the angle, the time offset, Jacobians vs numeric).
 palsim_add_test(vio_backend_tests SOURCES vio/backend_test.cpp DEPS palsim_vio_backend)

@@ -8,6 +8,7 @@
 #include "tools/camera_command.h"
 #include "tools/eval_command.h"
 #include "tools/eval_vio_command.h"
+#include "tools/experiment_command.h"
 #include "tools/generate_command.h"
 #include "tools/render_command.h"
 #include "tools/vio_command.h"
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
   palsim::cli::addGenerateCommand(app);
   palsim::cli::addBagCommand(app);
   palsim::cli::addVioCommands(app);
+  palsim::cli::addExperimentCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

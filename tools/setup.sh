@@ -22,6 +22,8 @@ PACKAGES=(
   libbenchmark-dev       # benchmarks
   # ROS1 bags of a sequence (sim/sequence/rosbag_io.cpp only): the bag library and message headers
   librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev
+  # experiments: jobs run through GNU parallel (tested; tools/cluster/ has the Slurm variant)
+  parallel
 )
 
 missing=()
