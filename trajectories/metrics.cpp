@@ -76,7 +76,7 @@ SimilarityTransform alignUmeyama(const Eigen::Matrix3Xd& p_gt, const Eigen::Matr
 }
 
 /// RPE at nominal length d = fraction * total_length_m over matched pose lists of equal size,
-/// cum[k] = matched gt path distance to k. The pair errors are appended to *trans / *rot too.
+/// cum[k] = matched gt path distance to k. The pair errors are appended to *pooled_trans / *pooled_rot too.
 RpeLength rpeAtLength(const PoseList& gt, const PoseList& est, const std::vector<double>& cum,
                       double fraction, double total_length_m, double tolerance,
                       std::vector<double>* pooled_trans, std::vector<double>* pooled_rot) {
@@ -105,8 +105,10 @@ RpeLength rpeAtLength(const PoseList& gt, const PoseList& est, const std::vector
   }
   pooled_trans->insert(pooled_trans->end(), trans.begin(), trans.end());
   pooled_rot->insert(pooled_rot->end(), rot.begin(), rot.end());
-  out.trans_pct = errorStats(std::move(trans));
-  out.rot_deg_per_m = errorStats(std::move(rot));
+  out.trans_pct = errorStats(trans);
+  out.rot_deg_per_m = errorStats(rot);
+  out.trans_pct_pairs = std::move(trans);
+  out.rot_deg_per_m_pairs = std::move(rot);
   return out;
 }
 

@@ -116,6 +116,9 @@ struct RpeLength {
   double length_m = 0;       ///< nominal d [m]
   ErrorStats trans_pct;      ///< RPEt [%]; trans_pct.count = number of pose pairs
   ErrorStats rot_deg_per_m;  ///< RPEr [deg/m]
+  /// Every pair's error, in the order of the pairs' start poses (trans_pct.count of each): the
+  /// samples of rpg_trajectory_evaluation's per-length boxplots.
+  std::vector<double> trans_pct_pairs, rot_deg_per_m_pairs;
 };
 
 struct EvalResult {

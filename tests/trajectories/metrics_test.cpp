@@ -245,6 +245,13 @@ TEST(Metrics, RpeLengthsPairsAndOverallMean) {
     EXPECT_LE(l.trans_pct.min, l.trans_pct.mean);
     EXPECT_LE(l.trans_pct.mean, l.trans_pct.rmse);
     EXPECT_LE(l.trans_pct.rmse, l.trans_pct.max);
+    // Every pair's error is kept (the boxplots' samples): their statistics are the length's.
+    ASSERT_EQ(l.trans_pct_pairs.size(), l.trans_pct.count);
+    ASSERT_EQ(l.rot_deg_per_m_pairs.size(), l.trans_pct.count);
+    const ErrorStats pt = errorStats(l.trans_pct_pairs), pr = errorStats(l.rot_deg_per_m_pairs);
+    EXPECT_EQ(pt.mean, l.trans_pct.mean);
+    EXPECT_EQ(pt.max, l.trans_pct.max);
+    EXPECT_EQ(pr.median, l.rot_deg_per_m.median);
     sum_t += l.trans_pct.mean;
     sum_r += l.rot_deg_per_m.mean;
   }
