@@ -20,6 +20,7 @@ PACKAGES=(
   libcli11-dev           # command line
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev       # benchmarks
+  python3-matplotlib     # every report picture (tools/plots/palsim_plots.py; brings python3-numpy)
   # ROS1 bags of a sequence (sim/sequence/rosbag_io.cpp only): the bag library and message headers
   librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev
 )
