@@ -997,7 +997,8 @@ nlohmann::ordered_json VioRunScore::toJson() const {
                   {"min_scale_window_spread_m", options.min_scale_window_spread_m},
                   {"td_converged_ms", options.td_converged_ms},
                   {"ex_rot_converged_deg", options.ex_rot_converged_deg},
-                  {"ex_trans_converged_mm", options.ex_trans_converged_mm}};
+                  {"ex_trans_converged_mm", options.ex_trans_converged_mm},
+                  {"timing_bin_ms", options.timing_bin_ms}};
   J summary = J::object();
   for (const auto& [key, value] : summaryValues(*this)) summary[key] = value;
   for (const auto& [key, value] : calibrationSummaryValues(*this)) summary[key] = value;
@@ -1007,12 +1008,13 @@ nlohmann::ordered_json VioRunScore::toJson() const {
                        {"states_file", states_path},
                        {"states", gt_states},
                        {"t0_ns", t0_ns},
+                       {"t_end_s", at(t_end_ns)},
                        {"first_motion_s", first_motion_ns ? J(at(*first_motion_ns)) : J(nullptr)},
                        {"td_s", td_true ? J(td_true->td_s) : J(nullptr)},
                        {"td_source", td_true ? J(td_true->source) : J(nullptr)}};
   J traj = {{"est_file", est_path}, {"est_poses", est_poses}, {"available", trajectory_available}};
   if (trajectory_available)
-    traj.update(trajectoryJson(trajectory, options.trajectory, gt_poses, est_poses));
+    traj.update(trajectoryJson(trajectory, options.trajectory, gt_poses, est_poses, t0_ns));
   else
     traj["note"] = trajectory_note;
   traj["gravity_err_deg"] = statsJson(gravity_err_deg_stats);
@@ -1139,8 +1141,32 @@ nlohmann::ordered_json VioRunScore::toJson() const {
                      {"ba_err_mps2", J::array()},
                      {"td_err_ms", J::array()},
                      {"ex_rot_err_deg", J::array()},
-                     {"ex_trans_err_mm", J::array()}};
+                     {"ex_trans_err_mm", J::array()},
+                     {"features", J::array()},
+                     {"features_neg", J::array()},
+                     {"landmarks", J::array()},
+                     {"ms_frontend", J::array()},
+                     {"ms_backend", J::array()},
+                     {"ms_total", J::array()},
+                     {"b_g_radps", J::array()},
+                     {"b_g_true_radps", J::array()},
+                     {"b_a_mps2", J::array()},
+                     {"b_a_true_mps2", J::array()},
+                     {"td_s", J::array()}};
+  auto xyz = [](const Eigen::Vector3d& v) { return J::array({v.x(), v.y(), v.z()}); };
   for (std::size_t k = 0; k < frames.size() && k < frame_scores.size(); ++k) {
+    const VioFrame& f = frames[k];
+    series_frames["features"].push_back(f.features);
+    series_frames["features_neg"].push_back(f.features_neg);
+    series_frames["landmarks"].push_back(f.landmarks);
+    series_frames["ms_frontend"].push_back(f.ms_frontend);
+    series_frames["ms_backend"].push_back(f.ms_backend);
+    series_frames["ms_total"].push_back(f.ms_total);
+    series_frames["b_g_radps"].push_back(xyz(f.b_g));
+    series_frames["b_g_true_radps"].push_back(xyz(frame_scores[k].b_g_true));
+    series_frames["b_a_mps2"].push_back(xyz(f.b_a));
+    series_frames["b_a_true_mps2"].push_back(xyz(frame_scores[k].b_a_true));
+    series_frames["td_s"].push_back(f.td_s);
     series_frames["t_s"].push_back(at(frames[k].t_imu_ns));
     series_frames["status"].push_back(toString(frames[k].status));
     series_frames["velocity_err_mps"].push_back(frame_scores[k].velocity_err_mps);

@@ -95,6 +95,7 @@
 #include <string>
 #include <vector>
 
+#include "eval/plot.h"
 #include "eval/sequence_files.h"
 #include "eval/sequence_truth.h"
 #include "trajectories/metrics.h"
@@ -259,7 +260,7 @@ struct TimingStats {
   double mean = kNaN, median = kNaN, p99 = kNaN, max = kNaN;
 };
 
-/// Everything scoreVioRun found; writeVioReport draws it.
+/// Everything scoreVioRun found; writeVioReport writes it.
 struct VioRunScore {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   std::string seq_dir, run_dir;
@@ -328,7 +329,11 @@ struct VioRunScore {
   std::string summaryLine() const;
   /// Every number (and the per-frame series) as JSON; NaN is null. Its "summary" holds the summary
   /// line's keys, then td_err_final_ms td_converged_s ex_rot_err_final_deg ex_rot_converged_s
-  /// ex_trans_err_final_mm ex_trans_converged_s (the online calibration, see the top).
+  /// ex_trans_err_final_mm ex_trans_converged_s (the online calibration, see the top). The pictures
+  /// are drawn from it alone: "trajectory" carries trajectoryJson's per-pose positions and per-pair
+  /// RPE errors (times from t0), "ground_truth" t_end_s, and "series"/"frames" per frames.csv row
+  /// t_s, status, the errors, features, features_neg, landmarks, ms_frontend, ms_backend, ms_total,
+  /// td_s and the biases b_g_radps, b_g_true_radps, b_a_mps2, b_a_true_mps2 ([x, y, z] each).
   nlohmann::ordered_json toJson() const;
 };
 
@@ -341,17 +346,20 @@ VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir,
 VioRunScore scoreVioRun(const std::string& seq_dir, const std::string& run_dir);
 
 /// Writes the report folder out_dir: report.json (toJson), index.html (the table, a "Failures and
-/// segments" section and every picture), trajectory.png (top view + ATE over time, as `palsim eval
-/// --plot`), biases.png (estimated vs true, per axis), errors.png (velocity, gravity and scale drift
-/// over time), features.png (features, landmarks, negative-plane share), timing.png (ms_total
-/// histogram and stage statistics), online.png (td estimate vs truth, extrinsic rotation and
-/// translation errors over time; drawn when td or T_body_cam moves during the run or differs from
-/// the truth by more than 1/1000 of its convergence threshold); a picture whose data is not
-/// available (or, for online.png, that would show nothing) is left out and index.html says why. All files are
-/// drawn in memory, written into out_dir + ".tmp-<pid>", which then replaces out_dir (the previous one moved
-/// to out_dir + ".old-<pid>" and removed): a failure leaves no out_dir that looks complete. An existing
-/// out_dir is replaced only when it is empty or holds a report (report.json or index.html); anything else is
-/// an EvalError, so a wrong --out never deletes a folder.
-void writeVioReport(const VioRunScore& score, const std::string& out_dir);
+/// segments" section and every picture), and the pictures, drawn by the plotting script (plot.h) from
+/// that report.json: trajectory.png (top view + ATE over time, as `palsim eval --plot`), rpe.png (RPE
+/// per pair as boxplots per length), biases.png (estimated vs true, per axis), errors.png (velocity,
+/// gravity and scale drift over time), features.png (features, landmarks, negative-plane share),
+/// timing.png (histograms of the stage times per frame and their statistics), online.png (td
+/// estimate vs truth, extrinsic rotation and translation errors over time; drawn when td or
+/// T_body_cam moves during the run or differs from the truth by more than 1/1000 of its convergence
+/// threshold); a picture whose data is not available (or, for online.png, that would show nothing)
+/// is left out and index.html says why. Every file, pictures included, is written into
+/// out_dir + ".tmp-<pid>", which then replaces out_dir (the previous one moved to out_dir +
+/// ".old-<pid>" and removed): a failure (of the script too: EvalError with its message) leaves no
+/// out_dir that looks complete. An existing out_dir is replaced only when it is empty or holds a
+/// report (report.json or index.html); anything else is an EvalError, so a wrong --out never deletes
+/// a folder.
+void writeVioReport(const VioRunScore& score, const std::string& out_dir, const PlotScript& plots);
 
 }  // namespace palsim::eval

@@ -109,8 +109,12 @@ add_dependencies(vio_cli_tests palsim)
 palsim_add_test(vio_backend_tests SOURCES vio/backend_test.cpp DEPS palsim_vio_backend)
 
 # eval/vio_report: the VIO run report against an analytic truth with known perturbations (scale,
-# roll, biases, world offset, late start, failure); located errors of bad run files; atomic folder.
+# roll, biases, world offset, late start, failure); located errors of bad run files; atomic folder
+# (also when the plotting script fails).
 palsim_add_test(vio_report_tests SOURCES eval/vio_report_test.cpp DEPS palsim_eval palsim_trajectories)
+# tools/plots/palsim_plots.py (matplotlib) through eval/plot.h: every picture from a scored report JSON
+# and the band sweep from a CSV, byte-identical reruns, located errors; fails when matplotlib is missing.
+palsim_add_test(plot_script_tests SOURCES eval/plot_script_test.cpp DEPS palsim_eval palsim_trajectories)
 
 # The VIO end to end on a short rendered sequence: bounds against ground truth, determinism over
 # thread counts, and broken conventions (td sign, T_body_cam inverted, gravity sign) shown to fail.

@@ -14,6 +14,10 @@ class InputError : public std::runtime_error {
 /// Where the repo's data lives (config/, trajectories/specs/): PALSIM_DATA_DIR or the source tree.
 std::string dataDir();
 
+/// The plotting script of every report picture (eval/plot.h), shipped in the data dir; the CLI hands
+/// it to eval, which does not know where it lives.
+inline std::string plotScriptPath() { return dataDir() + "/tools/plots/palsim_plots.py"; }
+
 /// The built-in PAL calibration (the LF-VIO paper's camera) shipped with the repo.
 /// PALSIM_DATA_DIR overrides where the repo's data lives.
 std::string builtinCalibrationPath();

@@ -1,22 +1,28 @@
 // `palsim eval GT EST`: reads both trajectories, moves a camera-clocked estimate onto the IMU clock,
 // runs trajectories::evaluate, prints the table and the one-line summary (eval/trajectory_report.h),
 // and writes the JSON report and the plot (both atomically, and only after everything has been
-// computed, so a failure leaves neither behind).
+// computed, so a failure leaves neither behind). The plot is drawn by the plotting script
+// (eval/plot.h, `trajectory` picture) from the same JSON, written first into a private temporary
+// folder.
 #include "tools/eval_command.h"
 
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <system_error>
 #include <utility>
 #include <vector>
 
+#include "eval/plot.h"
 #include "eval/sequence_files.h"
 #include "eval/sequence_truth.h"
 #include "eval/trajectory_report.h"
@@ -100,14 +106,15 @@ std::string clockLine(const ClockShift& c) {
   return buf;
 }
 
+/// Times in the JSON (and the plot) are seconds from t0_ns, the first ground-truth stamp.
 std::string reportJson(const EvalCliOptions& o, const tj::EvalOptions& eo, const ClockShift& clock,
-                       std::size_t gt_size, std::size_t est_size, const tj::EvalResult& r) {
+                       std::size_t gt_size, std::size_t est_size, std::int64_t t0_ns, const tj::EvalResult& r) {
   nlohmann::ordered_json j = {{"gt_file", o.gt_path}, {"est_file", o.est_path}, {"est_clock", o.est_clock}};
   if (clock.td) {
     j["td_s"] = clock.td->td_s;
     j["td_source"] = clock.td->source;
   }
-  j.update(eval::trajectoryJson(r, eo, gt_size, est_size));
+  j.update(eval::trajectoryJson(r, eo, gt_size, est_size, t0_ns));
   return j.dump(2) + "\n";
 }
 
@@ -122,6 +129,39 @@ void printTable(const EvalCliOptions& o, const tj::EvalOptions& eo, const ClockS
   std::printf("%s\n", eval::trajectorySummaryLine(r).c_str());
 }
 
+/// A folder of its own under the system's temporary folder, removed with everything in it.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "palsim_eval_plot_XXXXXX").string();
+    if (!::mkdtemp(pattern.data()))
+      throw InputError(pattern + ": cannot create a temporary folder (" + std::strerror(errno) + ")");
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// The PNG bytes of the plotting script's `trajectory` picture of the report JSON.
+std::string trajectoryPlotPng(const std::string& json) {
+  const TempDir tmp;
+  const std::filesystem::path json_path = tmp.path() / "eval.json", png_path = tmp.path() / "trajectory.png";
+  writeFilesAtomically({{json_path.string(), json}});
+  eval::runPlotScript({plotScriptPath(), ""}, {"trajectory", json_path.string(), png_path.string()});
+  std::ifstream in(png_path, std::ios::binary);
+  std::string png((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in.good() && !in.eof()) throw eval::EvalError(png_path.string() + ": cannot read the picture back");
+  return png;
+}
+
 void runEval(const EvalCliOptions& o) {
   tj::EvalOptions eo = evalOptions(o);
   const ClockShift clock = clockShift(o);
@@ -134,14 +174,12 @@ void runEval(const EvalCliOptions& o) {
   } catch (const tj::TrajectoryError& e) {
     throw InputError("evaluating " + o.est_path + " against " + o.gt_path + ": " + e.what());
   }
+  const std::string json = reportJson(o, eo, clock, gt.size(), est.size(), gt.front().t_ns, r);
   std::vector<std::pair<std::string, std::string>> files;
-  if (!o.json_out.empty()) files.emplace_back(o.json_out, reportJson(o, eo, clock, gt.size(), est.size(), r));
+  if (!o.json_out.empty()) files.emplace_back(o.json_out, json);
   if (!o.plot_out.empty()) {
-    const std::string title = std::filesystem::path(o.est_path).filename().string() + " vs " +
-                              std::filesystem::path(o.gt_path).filename().string();
-    const std::string x_label = "t - " + tj::formatSeconds(r.gt_matched.front().t_ns) + " [s]";
     try {
-      files.emplace_back(o.plot_out, eval::trajectoryPlotPng(r, title, r.gt_matched.front().t_ns, x_label));
+      files.emplace_back(o.plot_out, trajectoryPlotPng(json));
     } catch (const eval::EvalError& e) {
       throw InputError(o.plot_out + ": " + e.what());
     }
@@ -184,7 +222,9 @@ void addEvalCommand(CLI::App& app) {
       "Camera-IMU offset td [s] for --est-clock camera; default: the sequence's (GT a palsim sequence "
       "folder or its groundtruth.tum: sequence.yaml rig.td_s, else calib/)");
   c->add_option("--json", opt->json_out, "Write every figure as JSON to this file");
-  c->add_option("--plot", opt->plot_out, "Write a PNG: top-down xy view and the ATE error over time");
+  c->add_option("--plot", opt->plot_out,
+                "Write a PNG: top-down xy view and the ATE error over time (drawn with matplotlib by "
+                "tools/plots/palsim_plots.py; Python: PALSIM_PYTHON, else /usr/bin/python3)");
   c->callback([opt] { runEval(*opt); });
 }
 

@@ -31,7 +31,7 @@ void runEvalVio(const EvalVioCliOptions& o) {
   ro.trajectory.max_dt_ns = std::llround(o.max_dt_s * 1e9);
   const std::string out = o.out.empty() ? (std::filesystem::path(o.run) / "report").string() : o.out;
   const eval::VioRunScore score = eval::scoreVioRun(o.seq, o.run, ro);
-  eval::writeVioReport(score, out);
+  eval::writeVioReport(score, out, {plotScriptPath(), ""});
   std::fputs(score.table().c_str(), stdout);
   std::printf("\nwrote %s/index.html (report.json and the pictures beside it)\n", out.c_str());
   std::printf("%s\n", score.summaryLine().c_str());
@@ -46,7 +46,7 @@ void addEvalVioCommand(CLI::App& app) {
                                "Ground-truth report of a VIO run folder (est.tum, frames.csv, init.csv): ATE "
                                "/ RPE, initialization (time, "
                                "gravity, scale, velocity, biases), errors over time, features, timing; "
-                               "table, JSON, PNGs and index.html");
+                               "table, JSON, PNGs (tools/plots/palsim_plots.py, matplotlib) and index.html");
   c->add_option("SEQ", opt->seq,
                 "The palsim sequence folder the run was made on (groundtruth.tum, mav0/state_...)")
       ->required();

@@ -434,7 +434,7 @@ void runVioCommand(const VioCliOptions& o) {
     eval::VioReportOptions ro;
     ro.est_file = out.filename().string();
     const eval::VioRunScore score = eval::scoreVioRun(o.seq, dir.string(), ro);
-    if (!o.report.empty()) eval::writeVioReport(score, o.report);
+    if (!o.report.empty()) eval::writeVioReport(score, o.report, {plotScriptPath(), ""});
     std::fputs(score.table().c_str(), stdout);
     if (!o.report.empty()) std::printf("\nwrote %s/index.html (report.json and the pictures beside it)\n", o.report.c_str());
     std::printf("%s\n", score.summaryLine().c_str());

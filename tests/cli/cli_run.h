@@ -24,13 +24,15 @@ inline std::string palsimBinary() {
   return b ? b : "palsim";
 }
 
-/// `palsim ARGS` with `input` on stdin; captures stdout (+ stderr when merge_stderr).
-inline CliRun runPalsim(const std::string& args, const std::string& input = "", bool merge_stderr = true) {
+/// `palsim ARGS` with `input` on stdin; captures stdout (+ stderr when merge_stderr). `env`: shell
+/// assignments put before the command ("NAME=value ...", quoted by the caller where needed).
+inline CliRun runPalsim(const std::string& args, const std::string& input = "", bool merge_stderr = true,
+                        const std::string& env = "") {
   const auto dir = std::filesystem::temp_directory_path() / ("palsim_cli_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const auto in = dir / "stdin.txt";
   std::ofstream(in) << input;
-  const std::string cmd = palsimBinary() + " " + args + " < " + in.string() + (merge_stderr ? " 2>&1" : " 2>/dev/null");
+  const std::string cmd = (env.empty() ? "" : env + " ") + palsimBinary() + " " + args + " < " + in.string() + (merge_stderr ? " 2>&1" : " 2>/dev/null");
   CliRun r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;

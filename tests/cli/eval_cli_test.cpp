@@ -14,6 +14,7 @@
 
 #include "tests/cli/cli_run.h"
 #include "tests/eval/synthetic_vio_run.h"
+#include "tests/test_files.h"
 #include "trajectories/trajectory_io.h"
 
 namespace {
@@ -24,7 +25,9 @@ namespace tj = palsim::trajectories;
 using palsim::testing::CliRun;
 using palsim::testing::lastLine;
 
-CliRun palsim(const std::string& args, bool merge_stderr = true) { return palsim::testing::runPalsim(args, "", merge_stderr); }
+CliRun palsim(const std::string& args, bool merge_stderr = true, const std::string& env = "") {
+  return palsim::testing::runPalsim(args, "", merge_stderr, env);
+}
 
 // The three numbers of "ATE_m=<v> RPEt_pct=<v> RPEr_deg_per_m=<v>"; NaN when absent.
 std::array<double, 3> summary(const std::string& out) {
@@ -149,6 +152,33 @@ TEST_F(EvalCli, JsonAndPlot) {
   p.read(magic.data(), magic.size());
   EXPECT_EQ(std::string(magic.data(), 8), std::string("\x89PNG\r\n\x1a\n", 8));
   EXPECT_GT(fs::file_size(png), 10'000u);
+  // What the picture is drawn from: per matched pose its time from the first ground-truth stamp and
+  // both positions, per length every pair's error.
+  const auto& per_pose = j.at("per_pose");
+  EXPECT_EQ(per_pose.at("t0_ns").get<std::int64_t>(), gt_.front().t_ns);
+  ASSERT_EQ(per_pose.at("t_s").size(), 800u);
+  EXPECT_EQ(per_pose.at("t_s")[0].get<double>(), 0.0);
+  EXPECT_NEAR(per_pose.at("t_s")[799].get<double>(), 39.95, 1e-9);
+  EXPECT_NEAR(per_pose.at("gt_p_m")[10][0].get<double>(), gt_[10].p_world_body.x(), 1e-12);
+  EXPECT_NEAR(per_pose.at("est_aligned_p_m")[10][1].get<double>(), gt_[10].p_world_body.y(), 1e-9);
+  EXPECT_EQ(per_pose.at("ate_err_m").size(), 800u);
+  for (const auto& row : j.at("rpe")) {
+    EXPECT_EQ(row.at("pairs_trans_pct").size(), row.at("count").get<std::size_t>());
+    EXPECT_EQ(row.at("pairs_rot_deg_per_m").size(), row.at("count").get<std::size_t>());
+  }
+  // Drawn again: the same bytes.
+  const std::string png2 = path("plot2.png");
+  ASSERT_EQ(palsim("eval " + path("gt.tum") + " " + path("est.tum") + " --align sim3 --plot " + png2).exit_code, 0);
+  EXPECT_EQ(palsim::testing::readFile(png2), palsim::testing::readFile(png));
+  // Without the plotting script (a data dir that lacks it): a clear error, neither file written.
+  const CliRun no_script = palsim("eval " + path("gt.tum") + " " + path("est.tum") + " --json " + path("j2.json") +
+                                  " --plot " + path("p3.png"), true, "PALSIM_DATA_DIR=" + path("empty"));
+  EXPECT_EQ(no_script.exit_code, 1) << no_script.out;
+  EXPECT_NE(no_script.out.find(path("empty") + "/tools/plots/palsim_plots.py: the plotting script is not there"),
+            std::string::npos)
+      << no_script.out;
+  EXPECT_FALSE(fs::exists(path("j2.json")));
+  EXPECT_FALSE(fs::exists(path("p3.png")));
 
   // Without alignment the 2 % scale error shows in RPEt; the straight-line prediction of 2 % is an
   // upper bound on a curved path (|p_j - p_i| <= path distance).
@@ -331,7 +361,7 @@ TEST_F(EvalVioCli, PrintsTheTableAndTheSummaryLastAndWritesTheReport) {
   for (const char* key :
        {"initialization (init.csv)", "frames (frames.csv)", "all pairs pooled", "first motion"})
     EXPECT_NE(r.out.find(key), std::string::npos) << key << "\n" << r.out;
-  for (const char* f : {"index.html", "report.json", "trajectory.png", "biases.png", "errors.png",
+  for (const char* f : {"index.html", "report.json", "trajectory.png", "rpe.png", "biases.png", "errors.png",
                         "features.png", "timing.png"})
     EXPECT_TRUE(fs::exists(path("run/report/") + f)) << f;
   std::ifstream in(path("run/report/report.json"));

@@ -3,7 +3,8 @@
 // bias offset, an initialization 0.3 s after the first motion, failures and re-initializations with
 // segments whose own ATE is known in closed form, td and T_body_cam errors decaying on a known
 // curve), every score checked against its construction; bad run files give located errors; the
-// report folder is written completely or not at all.
+// report folder (pictures drawn by tools/plots/palsim_plots.py) is written completely or not at all,
+// also when the plotting script fails.
 #include "eval/vio_report.h"
 
 #include <gtest/gtest.h>
@@ -35,12 +36,21 @@ using testing::SyntheticTruth;
 
 constexpr double kDeg = std::numbers::pi / 180;
 
+/// The source tree's plotting script (what the CLI hands in from its data dir).
+const PlotScript kPlots{PALSIM_SOURCE_DIR "/tools/plots/palsim_plots.py", ""};
+
 Eigen::Matrix3d rotZ(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
 Eigen::Matrix3d rotX(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix(); }
 
 /// A frame instant `seconds` after the first motion (the frames are anchored at +0.3 s, 50 ms apart).
 std::int64_t frameAfterMotion(double seconds) {
   return SyntheticTruth::firstMotionNs() + std::llround(seconds * 1e9);
+}
+
+/// The text of a file.
+std::string slurp(const fs::path& file) {
+  std::ifstream in(file);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
 class VioReport : public ::testing::Test {
@@ -316,7 +326,7 @@ TEST_F(VioReport, MissingOptionalFilesAreNotAvailable) {
   EXPECT_NE(t.find("not available: " + run("bare") + "/init.csv not found"), std::string::npos) << t;
   EXPECT_NE(s.summaryLine().find("init_s=nan"), std::string::npos);
   EXPECT_NE(s.summaryLine().find("failures=nan"), std::string::npos);
-  writeVioReport(s, run("bare_report"));
+  writeVioReport(s, run("bare_report"), kPlots);
   EXPECT_TRUE(fs::exists(run("bare_report") + "/trajectory.png"));
   EXPECT_FALSE(fs::exists(run("bare_report") + "/biases.png"));
   // An estimate without poses (never initialized) is reported, not an error.
@@ -326,7 +336,7 @@ TEST_F(VioReport, MissingOptionalFilesAreNotAvailable) {
   EXPECT_NE(empty.trajectory_note.find("has no poses"), std::string::npos);
   EXPECT_EQ(empty.summaryLine().rfind("ATE_m=nan RPEt_pct=nan RPEr_deg_per_m=nan", 0), 0u)
       << empty.summaryLine();
-  EXPECT_NO_THROW(writeVioReport(empty, run("empty_report")));
+  EXPECT_NO_THROW(writeVioReport(empty, run("empty_report"), kPlots));
   EXPECT_TRUE(fs::exists(run("empty_report") + "/index.html"));
 }
 
@@ -473,8 +483,8 @@ TEST_F(VioReport, BadRunFilesGiveLocatedErrors) {
 TEST_F(VioReport, ReportFolderIsWrittenWholeOrNotAtAll) {
   const VioRunScore s = score(spec(), "r");
   const std::string out = run("r") + "/report";
-  writeVioReport(s, out);
-  for (const char* f : {"index.html", "report.json", "trajectory.png", "biases.png", "errors.png",
+  writeVioReport(s, out, kPlots);
+  for (const char* f : {"index.html", "report.json", "trajectory.png", "rpe.png", "biases.png", "errors.png",
                         "features.png", "timing.png"}) {
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
     if (std::string(f).ends_with(".png")) {
@@ -488,37 +498,50 @@ TEST_F(VioReport, ReportFolderIsWrittenWholeOrNotAtAll) {
   std::ifstream html(out + "/index.html");
   const std::string h((std::istreambuf_iterator<char>(html)), std::istreambuf_iterator<char>());
   EXPECT_NE(h.find("href=\"report.json\""), std::string::npos);
-  for (const char* f : {"trajectory.png", "biases.png", "errors.png", "features.png", "timing.png"})
+  for (const char* f : {"trajectory.png", "rpe.png", "biases.png", "errors.png", "features.png", "timing.png"})
     EXPECT_NE(h.find(std::string("src=\"") + f + "\""), std::string::npos) << f;
   std::ifstream js(out + "/report.json");
   const auto j = nlohmann::json::parse(js);
   EXPECT_EQ(j.at("summary").at("inits").get<int>(), 1);
   // Written again: replaced, no temporaries left.
   std::ofstream(out + "/stale.txt") << "old";
-  writeVioReport(s, out);
+  writeVioReport(s, out, kPlots);
   EXPECT_FALSE(fs::exists(out + "/stale.txt"));
   for (const auto& e : fs::directory_iterator(run("r")))  // no temporary or previous folder left
     EXPECT_TRUE(e.path().filename() == "report" || e.path().filename().string().find("report") != 0)
         << e.path();
   // A folder that is not a report is never replaced.
   try {
-    writeVioReport(s, run("r"));
+    writeVioReport(s, run("r"), kPlots);
     ADD_FAILURE() << "expected an EvalError";
   } catch (const EvalError& e) {
     EXPECT_NE(std::string(e.what()).find("exists and is not a report folder"), std::string::npos) << e.what();
   }
   EXPECT_TRUE(fs::exists(run("r") + "/est.tum"));
+  // A plotting script that fails: an EvalError with its message, the previous report untouched and
+  // no temporary folder left.
+  const std::string before = slurp(out + "/report.json");
+  fs::create_directories(run("bin"));
+  std::ofstream(run("bin") + "/python") << "#!/bin/sh\necho 'the plots broke' >&2\nexit 7\n";
+  fs::permissions(run("bin") + "/python", fs::perms::owner_all);
+  try {
+    writeVioReport(s, out, PlotScript{kPlots.script, run("bin") + "/python"});
+    ADD_FAILURE() << "expected an EvalError";
+  } catch (const EvalError& e) {
+    EXPECT_NE(std::string(e.what()).find("palsim_plots.py report: failed (exit code 7"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("the plots broke"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(slurp(out + "/report.json"), before);
+  for (const auto& e : fs::directory_iterator(run("r")))
+    EXPECT_TRUE(e.path().filename() == "report" || e.path().filename().string().find("report") != 0)
+        << e.path();
   // An output that cannot be created leaves nothing behind.
   std::ofstream(run("file")) << "x";
-  EXPECT_THROW(writeVioReport(s, run("file") + "/report"), EvalError);
+  EXPECT_THROW(writeVioReport(s, run("file") + "/report", kPlots), EvalError);
   EXPECT_FALSE(fs::exists(run("file") + "/report"));
 }
 
-/// The text of a file.
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 
 /// Index of a frame instant in SyntheticRun::frameTimes().
 std::size_t frameIndex(std::int64_t t_ns) {
@@ -679,7 +702,7 @@ TEST_F(VioReport, TwoFailuresGiveTheFailuresTheReinitializationsAndTheSegmentsOw
   EXPECT_EQ(j.at("segments").at("segments").size(), 3u);
   EXPECT_EQ(j.at("segments").at("segments")[1].at("ate_m").at("rmse").get<double>(),
             s.segments[1].ate_m.rmse);
-  writeVioReport(s, run("two_report"));
+  writeVioReport(s, run("two_report"), kPlots);
   const std::string h = slurp(run("two_report") + "/index.html");
   for (const std::string& key :
        {std::string("<h2 id=\"failures\">Failures and segments</h2>"),
@@ -697,7 +720,7 @@ TEST_F(VioReport, WithoutFailuresOneSegmentScoresAsTheWholeRun) {
   EXPECT_EQ(s.segments[0].poses, s.est_poses);
   EXPECT_EQ(s.segments[0].ate_m.rmse, s.trajectory.ate_m.rmse);
   EXPECT_NE(s.table().find("failures: none"), std::string::npos);
-  writeVioReport(s, run("nofail_report"));
+  writeVioReport(s, run("nofail_report"), kPlots);
   EXPECT_NE(slurp(run("nofail_report") + "/index.html").find("<h3>Failures</h3>\n<p>none</p>"),
             std::string::npos);
   // Without frames.csv the failures are not known: no segments.
@@ -770,7 +793,7 @@ TEST_F(VioReport, OnlineCalibrationConvergesOnAKnownCurve) {
   const nlohmann::ordered_json j = s.toJson();
   EXPECT_EQ(j.at("summary").at("ex_rot_converged_s").get<double>(), s.ex_rot_convergence.converged_s);
   EXPECT_EQ(j.at("online_calibration").at("ex_translation").at("estimated").get<bool>(), true);
-  writeVioReport(s, run("online_report"));
+  writeVioReport(s, run("online_report"), kPlots);
   EXPECT_TRUE(fs::exists(run("online_report") + "/online.png"));
   EXPECT_GT(fs::file_size(run("online_report") + "/online.png"), 5'000u);
   EXPECT_NE(slurp(run("online_report") + "/index.html").find("src=\"online.png\""), std::string::npos);
@@ -792,7 +815,7 @@ TEST_F(VioReport, HeldFixedCalibrationIsReportedAndOnlinePngOnlyWhenItShowsSomet
   EXPECT_FALSE(exact.td_convergence.estimated);
   EXPECT_EQ(exact.td_convergence.max_abs_err, 0.0);
   EXPECT_EQ(exact.td_convergence.converged_s, static_cast<double>(r.init_ns - SyntheticTruth::kT0Ns) * 1e-9);
-  writeVioReport(exact, run("fixed_report"));
+  writeVioReport(exact, run("fixed_report"), kPlots);
   EXPECT_FALSE(fs::exists(run("fixed_report") + "/online.png"));
   const std::string h = slurp(run("fixed_report") + "/index.html");
   EXPECT_NE(h.find("online calibration (online.png): nothing to show: td held fixed, 0 ms from the truth; "
@@ -811,7 +834,7 @@ TEST_F(VioReport, HeldFixedCalibrationIsReportedAndOnlinePngOnlyWhenItShowsSomet
             static_cast<double>(r.init_ns - SyntheticTruth::kT0Ns) * 1e-9);  // 2 < 5 mm throughout
   EXPECT_NE(offset.table().find("final +2.00 mm, max |err| 2.00 mm"), std::string::npos) << offset.table();
   EXPECT_NE(offset.table().find("held fixed"), std::string::npos);
-  writeVioReport(offset, run("offset_report"));
+  writeVioReport(offset, run("offset_report"), kPlots);
   EXPECT_TRUE(fs::exists(run("offset_report") + "/online.png"));
   // A sequence that states no extrinsic: not available, and why.
   SyntheticTruth::write(dir_ / "seq_noex", false);
