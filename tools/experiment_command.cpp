@@ -25,6 +25,7 @@
 #include <variant>
 #include <vector>
 
+#include "eval/plot.h"
 #include "eval/sequence_files.h"
 #include "eval/vio_report.h"
 #include "sim/sequence/config.h"
@@ -288,8 +289,14 @@ bool finished(const fs::path& dir, const RunId& r) { return fs::exists(runDir(di
 
 std::string selfExe() {
   std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("palsim") : p.string();
+  std::string p = fs::read_symlink("/proc/self/exe", ec).string();
+  if (ec) return "palsim";
+  // A binary replaced while it runs (a rebuild during a long experiment) reads "PATH (deleted)": the
+  // jobs then start the new one at the same path.
+  const std::string deleted = " (deleted)";
+  if (p.size() > deleted.size() && p.compare(p.size() - deleted.size(), deleted.size(), deleted) == 0)
+    p.resize(p.size() - deleted.size());
+  return p;
 }
 
 // Spawns argv with stdout and stderr into `log` (no shell); returns the pid.
@@ -687,11 +694,6 @@ Tables table2Tables(const ExperimentConfig& c, const std::vector<RunResult>& rs,
   return t;
 }
 
-std::string pythonForPlots() {
-  if (const char* p = std::getenv("PALSIM_PYTHON")) return p;
-  return fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-}
-
 std::string htmlEscape(const std::string& s) {
   std::string o;
   for (const char ch : s) {
@@ -745,35 +747,33 @@ void collect(const fs::path& dir, const std::vector<External>& externals, bool q
                         {(dir / "table.csv").string(), t.csv},
                         {(dir / "table.md").string(), "# " + c.name + " (" + c.kind + ")\n\n" + t.md}});
 
-  // Pictures: matplotlib through tools/plots/palsim_plots.py (when it and matplotlib are there).
-  const fs::path script = fs::path(dataDir()) / "tools/plots/palsim_plots.py";
+  // Pictures: matplotlib through tools/plots/palsim_plots.py (eval/plot.h). A picture that cannot be
+  // drawn is named on the page with the reason; the tables stand without it.
+  eval::PlotScript plots;
+  plots.script = plotScriptPath();
   std::vector<std::pair<std::string, std::string>> pictures;  // file, caption
   std::string plot_note;
-  if (fs::exists(script)) {
-    fs::create_directories(dir / "plots");
-    auto draw = [&](const std::vector<std::string>& args, const std::string& file, const std::string& caption) {
-      std::vector<std::string> argv = {pythonForPlots(), script.string()};
-      argv.insert(argv.end(), args.begin(), args.end());
-      const int rc = waitFor(spawn(argv, (dir / "plots" / (file + ".log")).string()));
-      if (rc == 0) {
-        fs::remove(dir / "plots" / (file + ".log"));
-        pictures.emplace_back("plots/" + file, caption);
-      } else {
-        plot_note += file + " not drawn (see plots/" + file + ".log). ";
-      }
-    };
-    if (c.kind == "fov-sweep") draw({"band-sweep", (dir / "table.csv").string(), (dir / "plots/band_sweep.png").string()},
-                                    "band_sweep.png", "ATE against the band (mean ± std over the runs)");
-    for (const RunResult& r : rs) {
-      if (!r.finished || !r.scored || r.id.band.label != c.bands.front().label || r.id.seed != c.seeds.front()) continue;
-      const std::string name = r.id.seq() + "_" + r.id.band.label;
-      draw({"trajectory", (runDir(dir, r.id) / "eval.json").string(), (dir / "plots" / (name + "_trajectory.png")).string()},
-           name + "_trajectory.png", r.id.id() + ": top view and ATE over time");
-      draw({"rpe", (runDir(dir, r.id) / "eval.json").string(), (dir / "plots" / (name + "_rpe.png")).string()},
-           name + "_rpe.png", r.id.id() + ": relative errors over distance");
+  fs::create_directories(dir / "plots");
+  auto draw = [&](const std::vector<std::string>& args, const std::string& file, const std::string& caption) {
+    try {
+      eval::runPlotScript(plots, args);
+      pictures.emplace_back("plots/" + file, caption);
+    } catch (const std::exception& e) {
+      plot_note += file + " not drawn: " + e.what() + " ";
     }
-  } else {
-    plot_note = "no pictures: " + script.string() + " is not there.";
+  };
+  if (c.kind == "fov-sweep")
+    draw({"band-sweep", (dir / "table.csv").string(), (dir / "plots/band_sweep.png").string()}, "band_sweep.png",
+         "ATE against the band (mean ± std over the runs)");
+  // Per sequence of the first seed: its trajectory and relative errors in the first band.
+  for (const RunResult& r : rs) {
+    if (!r.finished || !r.scored || r.id.band.label != c.bands.front().label || r.id.seed != c.seeds.front()) continue;
+    const std::string name = r.id.seq() + "_" + r.id.band.label;
+    const std::string json = (runDir(dir, r.id) / "eval.json").string();
+    draw({"trajectory", json, (dir / "plots" / (name + "_trajectory.png")).string()}, name + "_trajectory.png",
+         r.id.id() + ": top view and ATE over time");
+    draw({"rpe", json, (dir / "plots" / (name + "_rpe.png")).string()}, name + "_rpe.png",
+         r.id.id() + ": relative errors over distance");
   }
   std::string html = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>" + htmlEscape(c.name) +
                      "</title>\n<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto}table{border-collapse:"
