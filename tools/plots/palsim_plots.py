@@ -277,7 +277,7 @@ def plot_rpe(doc, out):
             ax.axhline(pooled, color=GT_COLOR, ls='--', lw=1.0, label='mean of all pairs %s' % fmt(pooled, '%.3g'))
             ax.legend(loc='upper right')
         ax.set_xticks(positions)
-        ax.set_xticklabels(labels)
+        ax.set_xticklabels(labels, rotation=45, ha='right')
         ax.set_xlim(-0.6, len(positions) - 0.4)
         ax.set_ylim(bottom=0)
         ax.set_xlabel('distance travelled [m] (of the ground-truth path)')
@@ -443,10 +443,11 @@ def read_band_csv(path):
 
 def plot_band_sweep(path, out):
     rows = read_band_csv(path)
-    labels = ['%g–%g' % (r['min_deg'], r['max_deg']) for r in rows]
+    labels = [r['band'] if math.isnan(r['min_deg']) else '%g–%g' % (r['min_deg'], r['max_deg']) for r in rows]
     x = np.arange(len(rows))
     fig, axes = plt.subplots(1, 3, figsize=(WIDTH_IN + 2, 4.2))
-    fig.suptitle('band sweep: mean ± std over the runs that succeeded, per band (%s)' % os.path.basename(path),
+    fig.suptitle('band sweep: mean ± std over the runs with a trajectory, per band; ok = runs without a failure (%s)'
+                 % os.path.basename(path),
                  x=0.01, ha='left', fontsize=11)
     for ax, key, ylabel in ((axes[0], 'ate', 'ATE [m]'), (axes[1], 'rpet', 'RPEt [%]'),
                             (axes[2], 'rper', 'RPEr [deg/m]')):
@@ -458,10 +459,11 @@ def plot_band_sweep(path, out):
         top = np.nanmax(mean + np.nan_to_num(std)) if np.isfinite(mean).any() else 1.0
         for k, r in enumerate(rows):
             ax.annotate('%d/%d ok' % (r['ok'], r['runs']), (k, 0), xytext=(0, 3), textcoords='offset points',
-                        ha='center', fontsize=7, color=FAILURE_COLOR if r['failed'] > 0 else '#5a5a5a')
+                        ha='center', va='bottom', rotation=90, fontsize=7,
+                        color=FAILURE_COLOR if r['failed'] > 0 else '#5a5a5a')
         ax.set_ylim(0, 1.15 * top if top > 0 else 1.0)
         ax.set_xticks(x)
-        ax.set_xticklabels(labels)
+        ax.set_xticklabels(labels, rotation=45, ha='right')
         ax.set_xlim(-0.5, len(rows) - 0.5)
         ax.set_xlabel('band [deg] (angle from the optical axis)')
         ax.set_ylabel(ylabel)
