@@ -53,29 +53,37 @@ struct VioRun {
   bool finite = true;
 };
 
+// The estimator over seq, its states checked for NaN, its trajectory scored against gt (when it
+// has 30 poses at least).
+VioRun runAndScore(const io::EurocSequence& seq, const trajectories::PoseList& gt, const vio::SequenceVioOptions& o) {
+  VioRun r;
+  r.result = vio::runVio(seq, o);
+  trajectories::PoseList est;
+  for (const vio::FrameResult& f : r.result.frames) {
+    r.failures += f.status == vio::FrameStatus::kFailed;
+    if (f.status == vio::FrameStatus::kInitialized && std::isnan(r.init_s))
+      r.init_s = 1e-9 * double(f.t_ns - r.result.frames.front().t_ns);
+    if (!f.has_state) continue;
+    r.finite = r.finite && f.p_world_body.allFinite() && f.q_world_body.coeffs().allFinite() && f.v_world.allFinite();
+    est.push_back({f.t_imu_ns, f.q_world_body.normalized(), f.p_world_body});
+  }
+  if (est.size() >= 30) {
+    r.eval = trajectories::evaluate(gt, est);
+    r.scored = true;
+  }
+  return r;
+}
+
 class EstimatorOnSequence : public ::testing::Test, public EstimatorBounds {
  protected:
   static void SetUpTestSuite() { loadSequence("estimator_test_v1", kConfig, &seq_, &gt_); }
 
   static VioRun run(const io::EurocSequence& seq, const vio::SequenceVioOptions& o = {}) {
-    VioRun r;
-    r.result = vio::runVio(seq, o);
-    trajectories::PoseList est;
-    for (const vio::FrameResult& f : r.result.frames) {
-      r.failures += f.status == vio::FrameStatus::kFailed;
-      if (f.status == vio::FrameStatus::kInitialized && std::isnan(r.init_s))
-        r.init_s = 1e-9 * double(f.t_ns - r.result.frames.front().t_ns);
-      if (!f.has_state) continue;
-      r.finite = r.finite && f.p_world_body.allFinite() && f.q_world_body.coeffs().allFinite() && f.v_world.allFinite();
-      est.push_back({f.t_imu_ns, f.q_world_body.normalized(), f.p_world_body});
-    }
-    if (est.size() >= 30) {
-      r.eval = trajectories::evaluate(gt_, est);
-      r.scored = true;
-    }
-    std::printf("  ATE %.4f m, RPEt %.3f %%, RPEr %.4f deg/m, init after %.2f s, %d failures, %zu poses\n",
+    const VioRun r = runAndScore(seq, gt_, o);
+    const std::size_t poses = r.scored ? r.eval.matches.size() : 0;
+    std::printf("  ATE %.4f m, RPEt %.3f %%, RPEr %.4f deg/m, init after %.2f s, %d failures, %zu matched poses\n",
                 r.scored ? r.eval.ate_m.rmse : NAN, r.scored ? r.eval.rpe_t_pct : NAN,
-                r.scored ? r.eval.rpe_r_deg_per_m : NAN, r.init_s, r.failures, est.size());
+                r.scored ? r.eval.rpe_r_deg_per_m : NAN, r.init_s, r.failures, poses);
     return r;
   }
 
@@ -397,19 +405,7 @@ TEST_P(HardSequences, HoldUp) {
   loadSequence(c.cache, c.config, &seq, &gt);
   vio::SequenceVioOptions o;
   if (c.options) c.options(&o);
-  VioRun r;
-  r.result = vio::runVio(seq, o);
-  trajectories::PoseList est;
-  for (const vio::FrameResult& f : r.result.frames) {
-    r.failures += f.status == vio::FrameStatus::kFailed;
-    if (f.status == vio::FrameStatus::kInitialized && std::isnan(r.init_s))
-      r.init_s = 1e-9 * double(f.t_ns - r.result.frames.front().t_ns);
-    if (!f.has_state) continue;
-    r.finite = r.finite && f.p_world_body.allFinite() && f.q_world_body.coeffs().allFinite() && f.v_world.allFinite();
-    est.push_back({f.t_imu_ns, f.q_world_body.normalized(), f.p_world_body});
-  }
-  r.scored = est.size() >= 30;
-  if (r.scored) r.eval = trajectories::evaluate(gt, est);
+  const VioRun r = runAndScore(seq, gt, o);
   std::printf("    ATE %.4f m, RPEt %.3f %%, RPEr %.4f deg/m, init after %.2f s, %d failures\n", r.eval.ate_m.rmse,
               r.eval.rpe_t_pct, r.eval.rpe_r_deg_per_m, r.init_s, r.failures);
   checkHardRun(r, gt, c.bound_scale);
