@@ -13,9 +13,8 @@
 // B (X_cj/|X_cj| - f_j)): the sine of the angular error resolved on two orthonormal tangent
 // directions, whitened by the bearing noise sigma [rad]. Nothing divides by a z coordinate.
 //
-// Time offset (the parameter block is in place; it is held constant until the online estimation of
-// the real-data issue): a frame's state lives at t_imu = t_cam + td. With td0 the offset the frame
-// was stamped with, an observation is moved along its bearing velocity (the front end's chord rate,
+// Time offset (a parameter block, held constant unless the estimator's estimate_td is set): a
+// frame's state lives at t_imu = t_cam + td. With td0 the offset the frame was stamped with, an observation is moved along its bearing velocity (the front end's chord rate,
 // [1/s]) to f(td) = normalize(f - (td - td0) * fdot) before use; the basis is that of f_j(td), so the
 // Jacobian with respect to td is the tangent-plane one (LF-VIO's is the image-plane one).
 //

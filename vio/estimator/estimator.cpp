@@ -243,7 +243,7 @@ FrameResult Estimator::addTracked(TrackedFrame tf, double frontend_ms) {
                               : Eigen::Vector3d(f.bearing_velocity);
       last.dt = last.dt + dt_img_s;
     }
-    lm.obs.push_back({cur.id, f.bearing, f.bearing_velocity, cur.td0, tracked ? dt_img_s : 0.0});
+    lm.obs.push_back({cur.id, f.bearing, f.bearing_velocity, tracked ? dt_img_s : 0.0});
   }
 
   const FrameResult prev_out = last_good_;
@@ -488,7 +488,7 @@ void Estimator::optimize(int max_iterations) {
     for (std::size_t j = 1; j < lm.obs.size(); ++j) {
       Frame* fj = frameById(lm.obs[j].frame_id);
       problem.AddResidualBlock(
-          BearingResidual::create(oa.f, lm.obs[j].f, oa.fdot, lm.obs[j].fdot, oa.td0, lm.obs[j].td0, sigma),
+          BearingResidual::create(oa.f, lm.obs[j].f, oa.fdot, lm.obs[j].fdot, anchor->td0, fj->td0, sigma),
           const_cast<ceres::CauchyLoss*>(&loss), anchor->pose, fj->pose, ex_, &lm.inv_depth, td_);
     }
   }
@@ -694,7 +694,7 @@ void Estimator::marginalizeOldest() {
       for (std::size_t j = 1; j < lm.obs.size(); ++j) {
         Frame* fj = frameById(lm.obs[j].frame_id);
         costs.emplace_back(
-            BearingResidual::create(oa.f, lm.obs[j].f, oa.fdot, lm.obs[j].fdot, oa.td0, lm.obs[j].td0, sigma));
+            BearingResidual::create(oa.f, lm.obs[j].f, oa.fdot, lm.obs[j].fdot, f0.td0, fj->td0, sigma));
         losses.push_back(std::make_unique<ceres::CauchyLoss>(options_.loss_scale_sigma));
         factors.push_back({costs.back().get(), losses.back().get(), {f0.pose, fj->pose, ex_, &lm.inv_depth, td_}, {0, 3}});
       }

@@ -192,7 +192,6 @@ class Estimator {
   struct Observation {
     std::int64_t frame_id;
     Eigen::Vector3d f, fdot;  ///< bearing, its rate [1/s] (see addTracked)
-    double td0 = 0;           ///< the time offset the frame's state time was set with [s]
     double dt = 0;            ///< span of the difference fdot is [s]; 0 = none yet (a new feature)
   };
   struct Landmark {
