@@ -343,6 +343,132 @@ WorldPoint SequenceTruth::worldPoint(std::size_t frame, const Eigen::Vector2d& p
   return w;
 }
 
+std::vector<SurfacePoint> SequenceTruth::surfacesBeside(std::size_t frame, const Eigen::Vector2d& px,
+                                                         int radius_px) const {
+  std::vector<SurfacePoint> out;
+  if (radius_px < 1) return out;
+  const WorldPoint wp = worldPoint(frame, px);
+  if (wp.status != PointStatus::kOk || !std::isfinite(wp.pixel_angle_rad)) return out;
+  const std::shared_ptr<const RangeMap> map = rangeMap(frame);
+  const int R = radius_px, S = 2 * R + 1;
+  const int uc = int(std::lround(px.x())), vc = int(std::lround(px.y()));
+  std::vector<double> r(std::size_t(S) * S, 0.0);
+  std::vector<Eigen::Vector3d> f(r.size(), Eigen::Vector3d::Zero());
+  for (int y = 0; y < S; ++y)
+    for (int x = 0; x < S; ++x) {
+      const int u = uc - R + x, v = vc - R + y;
+      const std::size_t k = std::size_t(y) * S + x;
+      if (!validPixel(u, v) || !camera_.unproject(Eigen::Vector2d(u, v), &f[k])) continue;
+      const float rr = map->at(u, v);
+      if (rr > 0 && std::isfinite(rr)) r[k] = double(rr);
+    }
+  // Surfaces: connected components of pixels with a range, neighbours joined across at most the step
+  // a plane inclined by occlusion_max_incidence_deg makes from one pixel to the next.
+  const double step = (std::tan(options_.occlusion_max_incidence_deg * M_PI / 180.0) +
+                       options_.depth_edge_footprint_fraction) * wp.pixel_angle_rad;
+  std::vector<int> label(r.size(), -1);
+  std::vector<int> size;
+  std::vector<std::size_t> queue;
+  for (std::size_t seed = 0; seed < r.size(); ++seed) {
+    if (r[seed] == 0 || label[seed] >= 0) continue;
+    const int l = int(size.size());
+    size.push_back(0);
+    queue.assign(1, seed);
+    label[seed] = l;
+    while (!queue.empty()) {
+      const std::size_t k = queue.back();
+      queue.pop_back();
+      ++size[std::size_t(l)];
+      const int x = int(k % S), y = int(k / S);
+      const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+      for (int n = 0; n < 4; ++n) {
+        if (nx[n] < 0 || ny[n] < 0 || nx[n] >= S || ny[n] >= S) continue;
+        const std::size_t j = std::size_t(ny[n]) * S + nx[n];
+        if (r[j] == 0 || label[j] >= 0) continue;
+        if (std::abs(r[j] - r[k]) > step * std::max(r[j], r[k])) continue;
+        label[j] = l;
+        queue.push_back(j);
+      }
+    }
+  }
+  const int own = label[std::size_t(R) * S + R];  // the pixel's own surface (its 3 x 3 patch is smooth)
+  constexpr int kMinSurfacePixels = 3, kMinPlanePixels = 6, kFitPixels = 16;
+  // A component's pixels nearest the centre (ties by index: deterministic) and the plane through them.
+  struct Fit {
+    std::vector<std::size_t> pixels;
+    Eigen::Vector3d a = Eigen::Vector3d::Zero();  // 1/r = a.f
+    double residual_m = 0, r_max = 0;
+    bool ok = false;
+  };
+  auto fit = [&](int l) {
+    Fit out_fit;
+    std::vector<std::pair<double, std::size_t>> near;
+    for (std::size_t k = 0; k < r.size(); ++k)
+      if (label[k] == l) near.emplace_back(std::hypot(double(int(k % S) - R), double(int(k / S) - R)), k);
+    std::sort(near.begin(), near.end());
+    const int n = std::min(int(near.size()), kFitPixels);
+    Eigen::MatrixXd A(n, 3);
+    Eigen::VectorXd b(n);
+    for (int i = 0; i < n; ++i) {
+      out_fit.pixels.push_back(near[std::size_t(i)].second);
+      A.row(i) = f[near[std::size_t(i)].second].transpose();
+      b[i] = 1.0 / r[near[std::size_t(i)].second];
+    }
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
+    if (n < 3 || qr.rank() < 3) return out_fit;  // pixels on one line: no plane
+    out_fit.a = qr.solve(b);
+    out_fit.ok = true;
+    for (const std::size_t k : out_fit.pixels) {
+      const double w = out_fit.a.dot(f[k]);
+      out_fit.ok = out_fit.ok && w > 0;
+      out_fit.residual_m = std::max(out_fit.residual_m, std::abs(r[k] - 1.0 / w));
+      out_fit.r_max = std::max(out_fit.r_max, r[k]);
+    }
+    return out_fit;
+  };
+  const Fit own_fit = fit(own);
+  for (int l = 0; l < int(size.size()); ++l) {
+    if (l == own || size[std::size_t(l)] < kMinSurfacePixels) continue;
+    const Fit c = fit(l);
+    const Eigen::Vector3d& a = c.a;
+    const double res = c.residual_m;
+    const double w = a.dot(wp.bearing_cam);
+    // The pixel's own plane continued: a surface seen at grazing incidence steps by more than the
+    // split allows between neighbours, yet it is the same plane (its ranges within 0.5 % of the own
+    // plane's; a silhouette jumps by several %).
+    if (own_fit.ok) {
+      bool on_own_plane = true;
+      for (const std::size_t k : c.pixels) {
+        const double wo = own_fit.a.dot(f[k]);
+        on_own_plane = on_own_plane && wo > 0 && std::abs(r[k] - 1.0 / wo) <= 5e-3 * r[k];
+      }
+      if (on_own_plane) continue;
+    }
+    SurfacePoint sp;
+    sp.pixels = size[std::size_t(l)];
+    if (size[std::size_t(l)] < kMinPlanePixels || !c.ok || !(w > 0) ||
+        res > options_.depth_edge_footprint_fraction * c.r_max * wp.pixel_angle_rad) {
+      out.push_back(sp);  // another surface, but no plane to continue: no point
+      continue;
+    }
+    // The same point as the pixel's own or an earlier candidate (one plane seen on both sides of a
+    // thin object): not another candidate. 0.1 % of the range is far above float32 ranges (1e-5) and
+    // far below a silhouette's jump (the split needs several % between neighbours).
+    auto same = [&](double range) { return std::abs(1.0 / w - range) <= 1e-3 * range; };
+    if (same(wp.range_m) ||
+        std::any_of(out.begin(), out.end(), [&](const SurfacePoint& o) { return o.has_point && same(o.range_m); }))
+      continue;
+    sp.has_point = true;
+    sp.range_m = 1.0 / w;
+    sp.X_world = trajectory_->pose(wp.t_imu_ns) * T_body_cam_ * (sp.range_m * wp.bearing_cam);
+    sp.plane_residual_m = res;
+    out.push_back(sp);
+  }
+  std::stable_sort(out.begin(), out.end(),
+                   [](const SurfacePoint& a, const SurfacePoint& b) { return a.pixels > b.pixels; });
+  return out;
+}
+
 Projection SequenceTruth::project(std::size_t frame, const Eigen::Vector3d& X_world, double range_uncertainty_m) const {
   Projection p;
   if (frame >= stamps_.size()) throw EvalError("project: frame " + std::to_string(frame) + " out of range");

@@ -34,6 +34,21 @@
 // trustworthy to a fraction of a footprint either. Points within about a pixel of a silhouette are
 // depth edges, which is also where a tracker's patch straddles two surfaces.
 //
+// Surfaces beside a pixel (surfacesBeside). A tracker follows a patch, not a pixel: a feature a few
+// pixels from a silhouette has both surfaces in its window and may move with either. When it moves
+// with the other one it tracks a fixed point too, where the pixel's ray meets that surface's plane,
+// and no geometry can call it wrong (it triangulates to a fixed point within the bearing noise). The
+// pixels of a (2R+1) x (2R+1) neighbourhood are split into surfaces: 4-neighbours belong to the same
+// surface when their ranges differ by at most (tan(occlusion_max_incidence_deg) +
+// depth_edge_footprint_fraction) * range * alpha, a plane inclined up to that angle; a silhouette
+// jumps by more. Every surface but the pixel's own one (at least 3 pixels; not the pixel's own plane
+// continued, which a surface at grazing incidence splits into steps) is reported. One with at least 6
+// pixels is fitted with the plane of the top (1/r linear in the bearing) over its 16 pixels nearest
+// the centre and gives the point where the pixel's ray meets that plane, unless the fit's residual
+// fails the 3 x 3 test (a crease, a curved surface). A point within 0.1 % of the range of the
+// pixel's own point or of an earlier one (the same plane on both sides of a thin object) is no
+// other surface.
+//
 // Visibility of a point X in frame j (project): out_of_view when X does not project into the
 // valid region (model domain, band, image) at frame j's pose (rolling shutter: at its own row's
 // time); otherwise compared with frame j's range map at the projected pixel q, d = |X - c_j|:
@@ -134,6 +149,16 @@ struct WorldPoint {
   std::int64_t t_imu_ns = 0;  ///< IMU-clock instant of the pixel's row
 };
 
+/// Another surface beside a pixel (SequenceTruth::surfacesBeside) and, when its plane can be
+/// continued, the point where the pixel's ray meets that plane.
+struct SurfacePoint {
+  bool has_point = false;        ///< false: too small, or not one plane (a crease, a curve)
+  Eigen::Vector3d X_world = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());  ///< m
+  double range_m = std::numeric_limits<double>::quiet_NaN();  ///< along the pixel's bearing
+  double plane_residual_m = 0;   ///< max |r_k - plane(f_k)| over the pixels fitted [m]
+  int pixels = 0;                ///< pixels of that surface in the neighbourhood
+};
+
 enum class Visibility {
   kVisible,    ///< projects into the valid region and is not hidden (see the top)
   kOccluded,   ///< projects, but frame j's range map sees something nearer
@@ -212,6 +237,10 @@ class SequenceTruth {
 
   /// The world point seen at pixel px of frame i (see the top of this file).
   WorldPoint worldPoint(std::size_t frame, const Eigen::Vector2d& px) const;
+
+  /// The other surfaces in the (2 radius_px + 1)^2 pixels around px of frame i (see the top), largest
+  /// first; empty when the pixel has no world point (worldPoint not kOk) or radius_px < 1.
+  std::vector<SurfacePoint> surfacesBeside(std::size_t frame, const Eigen::Vector2d& px, int radius_px) const;
 
   /// X_world [m] in frame j: its true pixel and visibility (see the top). `range_uncertainty_m`
   /// widens the occlusion tolerance by X's own uncertainty along the ray (e.g. WorldPoint's

@@ -38,6 +38,7 @@ const char* toString(TruthStatus s) {
     case TruthStatus::kDepthEdge: return "depth_edge";
     case TruthStatus::kOccluded: return "occluded";
     case TruthStatus::kOutOfView: return "out_of_view";
+    case TruthStatus::kBesideEdge: return "beside_edge";
   }
   return "?";
 }
@@ -47,6 +48,10 @@ void TrackScoreOptions::validate() const {
     throw EvalError("TrackScoreOptions.outlier_threshold_px: expected a finite number > 0");
   if (!(coarse_threshold_px > 0 && std::isfinite(coarse_threshold_px)))
     throw EvalError("TrackScoreOptions.coarse_threshold_px: expected a finite number > 0");
+  if (!(follow_max_median_px >= 0 && std::isfinite(follow_max_median_px)))
+    throw EvalError("TrackScoreOptions.follow_max_median_px: expected a finite number >= 0");
+  if (support_radius_px < 0 || support_radius_px > 64)
+    throw EvalError("TrackScoreOptions.support_radius_px: expected 0..64 pixels");
   const std::vector<int>& e = length_histogram_edges;
   if (e.empty() || e.front() < 1)
     throw EvalError("TrackScoreOptions.length_histogram_edges: expected at least one edge, the first >= 1");
@@ -87,7 +92,17 @@ TrackScore scoreTracks(const SequenceTruth& truth, const std::vector<TrackObserv
     Eigen::Vector3d X_world = Eigen::Vector3d::Zero();
     double uncertainty_m = 0;
     std::size_t kept = 0;
+    std::vector<SurfacePoint> other;  ///< other candidates for the world point (surfacesBeside)
   };
+  // For the observations of tracks with other candidates: each candidate's projection.
+  struct Alternative {
+    Eigen::Vector2d px;
+    double err_px;
+    Visibility visibility;
+    bool at_depth_edge;
+  };
+  std::vector<std::vector<Alternative>> alternatives(s.scored.size());
+  std::vector<std::uint8_t> beside(s.scored.size(), 0);  // a later observation of a track beside an edge
   std::vector<Track> tracks;
   std::unordered_map<std::int64_t, std::size_t> track_of;
   track_of.reserve(observations.size() / 4 + 1);
@@ -107,6 +122,7 @@ TrackScore scoreTracks(const SequenceTruth& truth, const std::vector<TrackObserv
       tr.status = wp.status;
       tr.X_world = wp.X_world;
       tr.uncertainty_m = std::isfinite(wp.plane_residual_m) ? wp.plane_residual_m : 0.0;
+      if (wp.status == PointStatus::kOk) tr.other = truth.surfacesBeside(so.frame, o.px, options.support_radius_px);
       so.truth = TruthStatus::kFirst;
       so.true_px = o.px;
       so.err_px = 0;
@@ -127,6 +143,61 @@ TrackScore scoreTracks(const SequenceTruth& truth, const std::vector<TrackObserv
     so.truth = pr.visibility == Visibility::kVisible    ? TruthStatus::kScored
                : pr.visibility == Visibility::kOccluded ? TruthStatus::kOccluded
                                                         : TruthStatus::kOutOfView;
+    std::vector<Alternative>& alt = alternatives[std::size_t(&so - s.scored.data())];
+    beside[std::size_t(&so - s.scored.data())] = !tr.other.empty();
+    for (const SurfacePoint& sp : tr.other) {
+      if (!sp.has_point) continue;
+      const Projection pa = truth.project(so.frame, sp.X_world, sp.plane_residual_m);
+      alt.push_back({pa.px, pa.px.allFinite() ? (o.px - pa.px).norm() : kNaN, pa.visibility, pa.at_depth_edge});
+    }
+  }
+
+  // Tracks with other candidates: scored against the one they follow (see the header).
+  {
+    std::unordered_map<std::int64_t, std::vector<std::size_t>> later;  // track -> its later observations
+    for (std::size_t i = 0; i < s.scored.size(); ++i)
+      if (beside[i]) later[s.scored[i].obs.track_id].push_back(i);
+    std::vector<std::int64_t> ids;
+    for (const auto& [id, v] : later) ids.push_back(id);
+    std::sort(ids.begin(), ids.end());
+    for (const std::int64_t id : ids) {
+      const std::vector<std::size_t>& v = later[id];
+      ++s.tracks_beside_edge;
+      const std::size_t na = alternatives[v.front()].size();
+      std::vector<double> e;
+      auto median = [&](std::size_t c) {  // candidate c: 0 = own surface, k = alternatives[k - 1]
+        e.clear();
+        for (const std::size_t i : v) {
+          if (c == 0 && s.scored[i].truth == TruthStatus::kScored) e.push_back(s.scored[i].err_px);
+          if (c > 0 && alternatives[i][c - 1].visibility != Visibility::kOutOfView) e.push_back(alternatives[i][c - 1].err_px);
+        }
+        return std::make_pair(e.size(), internal::percentile(&e, 0.5));
+      };
+      const auto [n0, m0] = median(0);
+      std::size_t best = 0;
+      double best_m = n0 > 0 ? m0 : std::numeric_limits<double>::infinity();
+      for (std::size_t c = 1; c <= na; ++c) {
+        const auto [n, m] = median(c);
+        if (n > 0 && 2 * n >= n0 && m <= options.follow_max_median_px && m < best_m) best = c, best_m = m;
+      }
+      if (best == 0) {
+        for (const std::size_t i : v)
+          if (s.scored[i].truth == TruthStatus::kScored) s.scored[i].truth = TruthStatus::kBesideEdge;
+        continue;
+      }
+      ++s.tracks_other_surface;
+      for (const std::size_t i : v) {
+        ScoredObservation& so = s.scored[i];
+        const Alternative& a = alternatives[i][best - 1];
+        so.true_px = a.px;
+        so.err_px = a.err_px;
+        so.at_depth_edge = a.at_depth_edge;
+        so.surface = int(best);
+        // In view = scored: the point continues a surface past a silhouette, so the range map's
+        // occlusion test says nothing about the patch beside it that follows the point.
+        so.truth = a.visibility == Visibility::kOutOfView ? TruthStatus::kOutOfView : TruthStatus::kBesideEdge;
+      }
+    }
   }
 
   // Counts and statistics.
@@ -136,7 +207,7 @@ TrackScore scoreTracks(const SequenceTruth& truth, const std::vector<TrackObserv
     s.tracks_no_range += t.status == PointStatus::kNoRange;
     s.tracks_depth_edge += t.status == PointStatus::kDepthEdge;
   }
-  std::vector<double> kept_err;
+  std::vector<double> kept_err, beside_err;
   kept_err.reserve(s.scored.size());
   std::size_t over_coarse = 0, over_outlier = 0, negative = 0, removed_scored_outliers = 0;
   std::size_t first_frame = s.scored.empty() ? 0 : s.scored.front().frame;
@@ -164,6 +235,20 @@ TrackScore scoreTracks(const SequenceTruth& truth, const std::vector<TrackObserv
       case TruthStatus::kDepthEdge: ++s.obs_depth_edge, ++fs.unscored_track; break;
       case TruthStatus::kOccluded: ++s.occluded, ++fs.occluded; break;
       case TruthStatus::kOutOfView: ++s.out_of_view, ++fs.out_of_view; break;
+      case TruthStatus::kBesideEdge: {
+        const bool outlier = so.err_px > options.outlier_threshold_px;
+        ++fs.unscored_track;
+        if (kept) {
+          ++s.beside_edge.kept;
+          beside_err.push_back(so.err_px);
+          s.beside_edge.outliers_kept += outlier;
+        } else {
+          ++s.beside_edge.removed;
+          s.beside_edge.true_outliers_removed += outlier;
+        }
+        s.beside_edge.true_outliers += outlier;
+        break;
+      }
       case TruthStatus::kScored: {
         const bool outlier = so.err_px > options.outlier_threshold_px;
         s.true_outliers += outlier;
@@ -199,6 +284,8 @@ TrackScore scoreTracks(const SequenceTruth& truth, const std::vector<TrackObserv
     s.err_median_px = internal::percentile(&kept_err, 0.5);
     s.err_p95_px = internal::percentile(&kept_err, 0.95);
   }
+  s.beside_edge.err_median_px = internal::percentile(&beside_err, 0.5);
+  s.beside_edge.err_p95_px = internal::percentile(&beside_err, 0.95);
   s.over_coarse_pct = pct(over_coarse, s.scored_kept);
   s.outliers_kept_pct = pct(over_outlier, s.scored_kept);
   s.true_outliers_removed = removed_scored_outliers;
@@ -259,6 +346,8 @@ std::string TrackScore::table() const {
   row("first observations", n(first), "(define the world point; not scored)");
   row("tracks without range / their later obs", n(tracks_no_range) + " / " + n(obs_no_range), "(not scored)");
   row("tracks on a depth edge / their later obs", n(tracks_depth_edge) + " / " + n(obs_depth_edge), "(not scored)");
+  row("tracks beside a depth edge / their later obs", n(tracks_beside_edge) + " / " + n(beside_edge.kept + beside_edge.removed),
+      "(another surface within " + std::to_string(options.support_radius_px) + " px; apart, below)");
   row("occluded / out-of-view observations", n(occluded) + " / " + n(out_of_view), "(not scored)");
   row("scored (kept / removed)", n(scored_kept) + " / " + n(scored_removed));
   row("error median [px]", fmt(err_median_px, 3), "(scored kept)");
@@ -274,6 +363,11 @@ std::string TrackScore::table() const {
     row("  removed with status " + std::to_string(r.code) + ": outliers / all",
         n(r.true_outliers_removed) + " / " + n(r.scored_removed),
         "(recall share " + fmt(true_outliers > 0 ? 100.0 * double(r.true_outliers_removed) / double(true_outliers) : NAN, 2) + " %)");
+  row("beside a depth edge: following the other surface", n(tracks_other_surface), "(tracks; scored against it)");
+  row("  error median / p95 [px]", fmt(beside_edge.err_median_px, 3) + " / " + fmt(beside_edge.err_p95_px, 3),
+      "(kept; the surface followed)");
+  row("  outliers kept / true outliers / removed", n(beside_edge.outliers_kept) + " / " + n(beside_edge.true_outliers) +
+      " / " + n(beside_edge.true_outliers_removed));
   row("track length median / p90 / max", fmt(length_median, 0) + " / " + fmt(length_p90, 0) + " / " + n(length_max),
       "(kept observations per track)");
   const std::vector<int>& e = options.length_histogram_edges;
@@ -290,13 +384,13 @@ std::string TrackScore::table() const {
 }
 
 void writeScoredTracksCsv(const std::string& path, const TrackScore& score) {
-  std::string s = "#t_ns,track_id,u,v,status,true_u,true_v,err_px,truth_status\n";
+  std::string s = "#t_ns,track_id,u,v,status,true_u,true_v,err_px,truth_status,surface\n";
   s.reserve(s.size() + score.scored.size() * 96);
   for (const ScoredObservation& so : score.scored) {
     s += std::to_string(so.obs.t_ns) + ',' + std::to_string(so.obs.track_id) + ',' + internal::shortest(so.obs.px.x()) +
          ',' + internal::shortest(so.obs.px.y()) + ',' + std::to_string(so.obs.status == ObservationStatus::kRemoved ? std::max(so.obs.code, 1) : 0) +
          ',' + internal::shortest(so.true_px.x()) + ',' + internal::shortest(so.true_px.y()) + ',' +
-         internal::shortest(so.err_px) + ',' + toString(so.truth) + '\n';
+         internal::shortest(so.err_px) + ',' + toString(so.truth) + ',' + std::to_string(so.surface) + '\n';
   }
   internal::writeFileAtomic(path, s);
 }

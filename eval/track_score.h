@@ -18,11 +18,26 @@
 // surface point seen at that pixel (SequenceTruth::worldPoint). Observation k of the track is then
 // compared with the true pixel of that world point in frame k (SequenceTruth::project):
 //   err_px = |tracked pixel - true pixel|,
-// so drift along a track accumulates into its error. Nothing is dropped silently; each observation
-// gets one TruthStatus:
+// so drift along a track accumulates into its error.
+//
+// Tracks beside a silhouette. A tracker follows a patch, not a pixel. When another surface lies within
+// support_radius_px of a track's first pixel (SequenceTruth::surfacesBeside: the window a tracker's
+// patch covers spans a depth edge), the track has no unique world point: its patch may lock on to
+// either surface, or on to their T-junction, which slides along both edges. Such tracks are counted
+// apart (beside_edge), with their own statistics, like first pixels whose own 3 x 3 range
+// neighbourhood spans a depth edge; the window decides, not the errors. Their errors are measured against the
+// candidate they follow: the point where the first pixel's ray meets another surface's plane, when
+// that explains the track (median error over its later observations <= follow_max_median_px, below
+// the own surface's, in view in at least half as many of them; the smallest such median), else the
+// first pixel's own point. Such a point continues its surface past the silhouette, so wherever it
+// projects into the valid region it is in view: the range map's occlusion test is about the pixel, not
+// about the patch beside it. support_radius_px = 0 gives the 3 x 3 rule alone.
+//
+// Nothing is dropped silently; each observation gets one TruthStatus:
 //   first        the track's first observation (error 0 by definition, not in the statistics)
 //   no_range     the track's first pixel has no range (outside the valid region, no range map)
 //   depth_edge   the track's first pixel sits on a depth discontinuity (no unique world point)
+//   beside_edge  the track's first pixel has another surface within support_radius_px (apart)
 //   occluded     the world point is hidden in this frame (the truth has no pixel to track)
 //   out_of_view  the world point does not project into this frame's valid region
 //   scored       everything else: err_px is in the statistics
@@ -79,7 +94,7 @@ std::vector<TrackObservation> readTrackCsv(const std::string& path, const Sequen
 /// through path + ".tmp" renamed into place. Throws EvalError when the file cannot be written.
 void writeTrackCsv(const std::string& path, const std::vector<TrackObservation>& observations);
 
-enum class TruthStatus { kScored, kFirst, kNoRange, kDepthEdge, kOccluded, kOutOfView };
+enum class TruthStatus { kScored, kFirst, kNoRange, kDepthEdge, kOccluded, kOutOfView, kBesideEdge };
 /// "scored", "first", "no_range", "depth_edge", "occluded", "out_of_view".
 const char* toString(TruthStatus status);
 
@@ -89,6 +104,13 @@ struct TrackScoreOptions {
   /// Track-length histogram: bin b counts tracks with edges[b] <= length < edges[b + 1] (the last bin
   /// is open; a track without any kept observation is in no bin). Strictly increasing, first >= 1.
   std::vector<int> length_histogram_edges = {1, 2, 3, 5, 10, 20, 50, 100, 200};
+  /// Half size of the window a tracker's patch covers [px]: a track whose first pixel has another
+  /// surface this close is beside_edge (see the top). 0 = the 3 x 3 depth-edge rule only.
+  int support_radius_px = 8;
+  /// Another surface's point is the one a track follows only if it explains the track this well:
+  /// median error over the later observations [px] (a tracker on its own surface is at ~0.1 px; a
+  /// drifting track is no better explained by another depth).
+  double follow_max_median_px = 0.5;
   /// Throws EvalError naming the field.
   void validate() const;
 };
@@ -108,6 +130,9 @@ struct ScoredObservation {
   /// true_px lies at a depth edge of this frame (Projection::at_depth_edge): visible / occluded was
   /// decided by the nearest pixel, to within a pixel of an occluding contour.
   bool at_depth_edge = false;
+  /// The candidate the track is scored against: 0 = the surface seen at its first pixel, k >= 1 = the
+  /// k-th other surface beside it (SequenceTruth::surfacesBeside, largest first).
+  int surface = 0;
 };
 
 /// Counts and error statistics of one frame (kept = status 0 observations, first ones included).
@@ -130,6 +155,17 @@ struct TrackScore {
   std::size_t first = 0;                          ///< = tracks
   std::size_t tracks_no_range = 0, tracks_depth_edge = 0;
   std::size_t obs_no_range = 0, obs_depth_edge = 0;  ///< later observations of those tracks
+  /// Tracks whose first pixel has other surfaces within support_radius_px (their in-view
+  /// observations are beside_edge), and those of them scored against another surface than the
+  /// first pixel's (they follow it).
+  std::size_t tracks_beside_edge = 0, tracks_other_surface = 0;
+  /// The beside_edge observations, apart from the statistics below: errors against the surface
+  /// followed, outliers (err > outlier threshold) kept, in all and removed.
+  struct BesideEdge {
+    std::size_t kept = 0, removed = 0, outliers_kept = 0, true_outliers = 0, true_outliers_removed = 0;
+    double err_median_px = std::numeric_limits<double>::quiet_NaN();
+    double err_p95_px = std::numeric_limits<double>::quiet_NaN();
+  } beside_edge;
   std::size_t occluded = 0, out_of_view = 0;
   std::size_t scored_kept = 0, scored_removed = 0;
 
@@ -182,8 +218,9 @@ struct TrackScore {
 TrackScore scoreTracks(const SequenceTruth& truth, const std::vector<TrackObservation>& observations,
                        const TrackScoreOptions& options = {});
 
-/// Per observation: "#t_ns,track_id,u,v,status,true_u,true_v,err_px,truth_status" (truth_status as
-/// toString(TruthStatus); "nan" where there is no true pixel), sorted by (frame, track_id); atomic.
+/// Per observation: "#t_ns,track_id,u,v,status,true_u,true_v,err_px,truth_status,surface"
+/// (truth_status as toString(TruthStatus); "nan" where there is no true pixel; surface as
+/// ScoredObservation::surface), sorted by (frame, track_id); atomic.
 void writeScoredTracksCsv(const std::string& path, const TrackScore& score);
 
 struct TrackOverlayOptions {

@@ -48,6 +48,7 @@ struct TrackCliOptions {
   std::string overlay;
   std::string score_file;  // score this track file instead of running the front end
   std::string scored_out;  // per-observation truth
+  int support_px = eval::TrackScoreOptions().support_radius_px;
   FrontendCliOptions fe;
   bool quiet = false;
 };
@@ -151,7 +152,9 @@ void scoreAndReport(const TrackCliOptions& o, const std::vector<vio::TrackedFram
   const eval::SequenceTruth truth(o.seq);
   const std::vector<eval::TrackObservation> obs =
       o.score_file.empty() ? observationsOf(frames) : eval::readTrackCsv(o.score_file, truth);
-  const eval::TrackScore score = eval::scoreTracks(truth, obs);
+  eval::TrackScoreOptions so;
+  so.support_radius_px = o.support_px;
+  const eval::TrackScore score = eval::scoreTracks(truth, obs, so);
   std::printf("%s", score.table().c_str());
   if (!o.scored_out.empty()) eval::writeScoredTracksCsv(o.scored_out, score);
   if (!o.overlay.empty()) {
@@ -310,6 +313,11 @@ void addVioCommands(CLI::App& app) {
   t->add_option("--overlay", o->overlay, "Write PNGs of the annulus with tracks coloured by ground-truth error");
   t->add_option("--scored", o->scored_out, "Write every observation with its true pixel, error and truth status (csv)");
   t->add_option("--score", o->score_file, "Score this track file (anyone's front end) instead of running ours");
+  t->add_option("--support-px", o->support_px,
+                "Scoring: a track whose first pixel has another surface this close [px] is scored against the "
+                "surface it follows (0: the first pixel's only)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 64));
   addFrontendOptions(t, &o->fe);
   t->add_flag("--quiet,-q", o->quiet, "No progress bar");
   t->callback([o] { runTrack(*o); });

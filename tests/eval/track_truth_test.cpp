@@ -476,6 +476,148 @@ TEST_F(TrackTruth, OffsetsAndDriftAreMeasuredAsInjected) {
       EXPECT_GT(find(s, id, k)->err_px, find(s, id, k - 1)->err_px + 0.29) << id << " " << k;
 }
 
+// (b2) A feature beside a silhouette may follow the other surface: its patch has both in view. Such
+// tracks are counted apart (beside_edge), their errors against the point where the first pixel's ray
+// meets the surface they follow. Built here the independent way: three pixel centres of the other
+// surface (exact rays of the renderer) span its plane, the first ray meets it at X_ref, and a track
+// follows X_ref's true pixels. It must be measured against that surface (surface >= 1) with the error
+// the truth's float32 construction allows, and against the first pixel's surface when
+// support_radius_px = 0 (errors of the parallax between the two depths). A drift of 5 px on top
+// still shows, as an outlier of the bucket: no candidate explains it. The clean tracks, which follow
+// their own surface, never switch.
+TEST_F(TrackTruth, TracksBesideASilhouetteAreScoredAgainstTheSurfaceTheyFollow) {
+  EXPECT_GT(score_.tracks_beside_edge, 0u);
+  EXPECT_EQ(score_.tracks_other_surface, 0u);
+  for (const eval::ScoredObservation& so : score_.scored) ASSERT_EQ(so.surface, 0);
+
+  const int R = eval::TrackScoreOptions().support_radius_px;
+  int ww = 0, hh = 0;
+  const std::vector<float> m0 = render::readExr(truth_->rangeMapPath(0), &ww, &hh);
+  const std::vector<std::int64_t>& t = oracle_->stamps;
+  std::vector<eval::TrackObservation> obs, drifted;
+  std::vector<std::int64_t> ids;
+  std::int64_t id = 1;
+  for (int v = 12; v + 12 < hh && ids.size() < 6; v += 2)
+    for (int u = 12; u + 12 < ww && ids.size() < 6; u += 2) {
+      const Eigen::Vector2d p(u + 0.25, v + 0.25);
+      const eval::WorldPoint wp = truth_->worldPoint(0, p);
+      if (wp.status != eval::PointStatus::kOk) continue;
+      const std::vector<eval::SurfacePoint> other = truth_->surfacesBeside(0, p, R);
+      if (other.size() != 1 || std::abs(other[0].range_m - wp.range_m) < 0.25 * wp.range_m) continue;
+      // A clean silhouette: every pixel of the window within 8 % of either depth (two surfaces that
+      // are not seen at grazing incidence). The other surface's pixel centres are those near its depth.
+      bool clean = true;
+      std::vector<std::pair<double, Eigen::Vector2d>> cand;
+      for (int y = v - R; y <= v + R && clean; ++y)
+        for (int x = u - R; x <= u + R && clean; ++x) {
+          const double r = m0[std::size_t(y) * ww + x];
+          const bool at_own = std::abs(r - wp.range_m) < 0.08 * wp.range_m;
+          const bool at_other = std::abs(r - other[0].range_m) < 0.08 * other[0].range_m;
+          clean = at_own || at_other;
+          if (at_other && !at_own) cand.emplace_back((Eigen::Vector2d(x, y) - p).norm(), Eigen::Vector2d(x, y));
+        }
+      if (!clean) continue;
+      std::sort(cand.begin(), cand.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      if (cand.size() < 12) continue;
+      // Three well-spread centres among the nearest twelve: the first, the farthest from it, and the
+      // one farthest from their line.
+      std::vector<Eigen::Vector2d> q = {cand[0].second};
+      std::size_t b = 1;
+      for (std::size_t i = 1; i < 12; ++i)
+        if ((cand[i].second - q[0]).norm() > (cand[b].second - q[0]).norm()) b = i;
+      q.push_back(cand[b].second);
+      const Eigen::Vector2d d = (q[1] - q[0]).normalized();
+      std::size_t c = 1;
+      auto off = [&](const Eigen::Vector2d& x) { return std::abs(d.x() * (x - q[0]).y() - d.y() * (x - q[0]).x()); };
+      for (std::size_t i = 1; i < 12; ++i)
+        if (off(cand[i].second) > off(cand[c].second)) c = i;
+      if (off(cand[c].second) < 1.5) continue;  // collinear: no plane
+      q.push_back(cand[c].second);
+      std::vector<Eigen::Vector3d> f(3);
+      std::vector<double> rows(3);
+      for (int i = 0; i < 3; ++i) {
+        oracle_->cam.unproject(q[std::size_t(i)], &f[std::size_t(i)]);
+        rows[std::size_t(i)] = q[std::size_t(i)].y();
+      }
+      const std::vector<double> r = oracle_->cast(0, f, rows);
+      if (!std::isfinite(r[0]) || !std::isfinite(r[1]) || !std::isfinite(r[2])) continue;
+      const Eigen::Isometry3d T0 = oracle_->T_world_cam(0, p.y());
+      const Eigen::Vector3d X0 = r[0] * f[0], X1 = r[1] * f[1], X2 = r[2] * f[2];  // camera frame 0
+      const Eigen::Vector3d n = (X1 - X0).cross(X2 - X0).normalized();
+      Eigen::Vector3d fp;
+      oracle_->cam.unproject(p, &fp);
+      const double lambda = n.dot(X0) / n.dot(fp);
+      if (!(lambda > 0)) continue;
+      const Eigen::Vector3d X_ref = T0 * (lambda * fp);
+      // The truth's candidate is that point (float32 ranges; a few 1e-4 m at a few metres).
+      EXPECT_NEAR((other[0].X_world - X_ref).norm(), 0.0, 2e-4 * lambda + 1e-4)
+          << p.transpose() << " own " << wp.range_m << " other " << other[0].range_m << " (" << other.size()
+          << ") lambda " << lambda << " q " << q[0].transpose() << " / " << q[1].transpose() << " / "
+          << q[2].transpose() << " map " << m0[std::size_t(q[0].y()) * ww + std::size_t(q[0].x())] << " cast " << r[0]
+          << " " << r[1] << " " << r[2];
+      std::size_t in_view = 0;
+      obs.push_back({t[0], id, p, eval::ObservationStatus::kKept, 0});
+      drifted.push_back(obs.back());
+      for (std::size_t k = 1; k < t.size(); ++k) {
+        Eigen::Vector2d px;
+        if (!oracle_->project(k, X_ref, &px)) continue;
+        ++in_view;
+        obs.push_back({t[k], id, px, eval::ObservationStatus::kKept, 0});
+        drifted.push_back({t[k], id, px + Eigen::Vector2d(0, k >= 3 ? 5.0 : 0.0), eval::ObservationStatus::kKept, 0});
+      }
+      if (in_view < 6) {
+        while (!obs.empty() && obs.back().track_id == id) obs.pop_back();
+        while (!drifted.empty() && drifted.back().track_id == id) drifted.pop_back();
+        continue;
+      }
+      ids.push_back(id++);
+    }
+  ASSERT_GE(ids.size(), 3u);
+
+  const eval::TrackScore s = eval::scoreTracks(*truth_, obs);
+  EXPECT_EQ(s.tracks_other_surface, ids.size());
+  // Apart from the statistics: none of them is scored, none is an outlier against the surface followed.
+  EXPECT_EQ(s.scored_kept, 0u);
+  EXPECT_EQ(s.beside_edge.kept, obs.size() - ids.size() - s.out_of_view);
+  EXPECT_EQ(s.beside_edge.outliers_kept, 0u);
+  eval::TrackScoreOptions own_only;
+  own_only.support_radius_px = 0;
+  const eval::TrackScore s0 = eval::scoreTracks(*truth_, obs, own_only);
+  EXPECT_EQ(s0.tracks_beside_edge, 0u);
+  EXPECT_EQ(s0.tracks_other_surface, 0u);
+  const eval::TrackScore sd = eval::scoreTracks(*truth_, drifted);
+  EXPECT_GT(sd.beside_edge.outliers_kept, 0u);
+  EXPECT_EQ(sd.beside_edge.true_outliers, sd.beside_edge.outliers_kept);
+  EXPECT_EQ(sd.true_outliers, 0u);  // beside_edge tracks are counted apart
+  for (const std::int64_t i : ids) {
+    double worst = 0, worst_own = 0;
+    std::size_t scored = 0;
+    for (const eval::ScoredObservation& so : s.scored) {
+      if (so.obs.track_id != i || so.truth == eval::TruthStatus::kFirst) continue;
+      EXPECT_GE(so.surface, 1);
+      if (so.truth != eval::TruthStatus::kBesideEdge) continue;
+      ++scored;
+      worst = std::max(worst, so.err_px);
+    }
+    for (const eval::ScoredObservation& so : s0.scored)
+      if (so.obs.track_id == i && so.truth == eval::TruthStatus::kScored) worst_own = std::max(worst_own, so.err_px);
+    std::printf("track %lld beside a silhouette: %zu scored, worst error %.2g px against the surface it follows, %.2f px "
+                "against its first pixel's\n", (long long)i, scored, worst, worst_own);
+    EXPECT_GE(scored, 3u) << i;
+    EXPECT_LT(worst, 0.01) << i;       // the other surface's point, as followed
+    EXPECT_GT(worst_own, 0.3) << i;    // the first pixel's point: the two depths' parallax
+    // Whichever candidate the drifted track is scored against, 5 px of drift show (less at most the
+    // distance of that candidate's pixel from the followed one).
+    for (const eval::ScoredObservation& so : sd.scored)
+      if (so.obs.track_id == i && so.truth == eval::TruthStatus::kBesideEdge && so.frame >= 3) {
+        const eval::ScoredObservation* own = find(s0, i, so.frame);
+        ASSERT_TRUE(own);
+        EXPECT_GE(so.err_px, 5.0 - std::max(find(s, i, so.frame)->err_px, own->err_px) - 0.01) << i << " " << so.frame;
+        EXPECT_GT(so.err_px, 1.0) << i << " " << so.frame;
+      }
+  }
+}
+
 // (c) Status 1 and > 3 px injections: recall, precision and outliers kept are exact counts.
 TEST_F(TrackTruth, OutlierRejectionRecallAndPrecisionAreExact) {
   std::vector<eval::TrackObservation> obs = clean_;
@@ -596,7 +738,7 @@ TEST_F(TrackTruth, UnscorableCasesAreCountedApart) {
   EXPECT_EQ(s.out_of_view, score_.out_of_view + added_out);
   EXPECT_EQ(s.occluded, score_.occluded);
   EXPECT_EQ(s.observations, s.first + s.obs_no_range + s.obs_depth_edge + s.occluded + s.out_of_view + s.scored_kept +
-                                s.scored_removed);
+                                s.scored_removed + s.beside_edge.kept + s.beside_edge.removed);
   for (const eval::ScoredObservation& so : s.scored)
     if (so.obs.track_id >= first_edge_id && so.obs.track_id < id && so.truth != eval::TruthStatus::kFirst) {
       EXPECT_EQ(so.truth, eval::TruthStatus::kDepthEdge);
@@ -786,11 +928,11 @@ TEST_F(TrackTruth, ScoredCsvAndOverlays) {
   std::ifstream in(csv);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "#t_ns,track_id,u,v,status,true_u,true_v,err_px,truth_status");
+  EXPECT_EQ(line, "#t_ns,track_id,u,v,status,true_u,true_v,err_px,truth_status,surface");
   std::size_t rows = 0, first = 0;
   while (std::getline(in, line)) {
     ++rows;
-    first += line.size() > 6 && line.compare(line.size() - 6, 6, ",first") == 0;
+    first += line.size() > 8 && line.compare(line.size() - 8, 8, ",first,0") == 0;
   }
   EXPECT_EQ(rows, score_.observations);
   EXPECT_EQ(first, score_.first);
