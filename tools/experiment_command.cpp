@@ -299,8 +299,20 @@ std::string selfExe() {
   return p;
 }
 
-// Spawns argv with stdout and stderr into `log` (no shell); returns the pid.
-pid_t spawn(const std::vector<std::string>& argv, const std::string& log) {
+// Spawns argv with stdout and stderr into `log` (no shell); returns the pid. own_group: the child
+// leads a new process group (its own children join it), so that one kill(-pid) stops its whole tree.
+pid_t spawn(const std::vector<std::string>& argv, const std::string& log, bool own_group = false) {
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t none;
+  sigemptyset(&none);
+  posix_spawnattr_setsigmask(&attr, &none);  // the caller may block signals around spawn()
+  short flags = POSIX_SPAWN_SETSIGMASK;
+  if (own_group) {
+    flags |= POSIX_SPAWN_SETPGROUP;
+    posix_spawnattr_setpgroup(&attr, 0);
+  }
+  posix_spawnattr_setflags(&attr, flags);
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   if (!log.empty()) {
@@ -311,10 +323,24 @@ pid_t spawn(const std::vector<std::string>& argv, const std::string& log) {
   for (const std::string& s : argv) a.push_back(const_cast<char*>(s.c_str()));
   a.push_back(nullptr);
   pid_t pid = 0;
-  const int rc = posix_spawn(&pid, a[0], &fa, nullptr, a.data(), environ);
+  const int rc = posix_spawn(&pid, a[0], &fa, &attr, a.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
+  posix_spawnattr_destroy(&attr);
   if (rc != 0) throw InputError("cannot start " + argv[0] + ": " + std::strerror(rc));
   return pid;
+}
+
+// The runs in flight, for the signal handler (async-signal-safe: a fixed array of process groups).
+constexpr int kMaxRunning = 256;
+volatile sig_atomic_t g_running[kMaxRunning] = {};
+volatile sig_atomic_t g_interrupted = 0;
+
+// SIGINT / SIGTERM to the experiment: stop every run's process tree; the main loop then waits for
+// them and stops. Their temporary folders stay behind for --resume to clear.
+void onExperimentSignal(int sig) {
+  g_interrupted = sig;
+  for (int i = 0; i < kMaxRunning; ++i)
+    if (g_running[i] > 0) ::kill(-pid_t(g_running[i]), SIGTERM);
 }
 
 int waitFor(pid_t pid) {
@@ -869,26 +895,66 @@ void runExperiment(const ExperimentCliOptions& o) {
   std::size_t next = 0, done = 0;
   std::vector<std::string> errors;
   fs::create_directories(dir / "logs");
-  while (next < todo.size() || !running.empty()) {
-    while (next < todo.size() && int(running.size()) < jobs) {
+  // Each run leads its own process group; a signal to the experiment stops them all (see above).
+  g_interrupted = 0;
+  struct sigaction sa = {}, old_int = {}, old_term = {};
+  sa.sa_handler = onExperimentSignal;
+  sigemptyset(&sa.sa_mask);
+  ::sigaction(SIGINT, &sa, &old_int);
+  ::sigaction(SIGTERM, &sa, &old_term);
+  sigset_t block;
+  sigemptyset(&block);
+  sigaddset(&block, SIGINT);
+  sigaddset(&block, SIGTERM);
+  auto slot = [](pid_t pid, pid_t value) {
+    for (int i = 0; i < kMaxRunning; ++i)
+      if (g_running[i] == pid) {
+        g_running[i] = value;
+        return;
+      }
+  };
+  while ((next < todo.size() && !g_interrupted) || !running.empty()) {
+    while (!g_interrupted && next < todo.size() && int(running.size()) < jobs && int(running.size()) < kMaxRunning) {
       const RunId& r = todo[next++];
       std::string log_name = r.id();
       std::replace(log_name.begin(), log_name.end(), '/', '_');
-      running[spawn({selfExe(), "experiment", "run", dir.string(), r.id()}, (dir / "logs" / (log_name + ".log")).string())] = r;
+      // Signals wait until the new run is in the table, so the handler cannot miss it.
+      sigset_t old;
+      ::sigprocmask(SIG_BLOCK, &block, &old);
+      const pid_t pid =
+          spawn({selfExe(), "experiment", "run", dir.string(), r.id()}, (dir / "logs" / (log_name + ".log")).string(), true);
+      running[pid] = r;
+      slot(0, pid);
+      ::sigprocmask(SIG_SETMASK, &old, nullptr);
     }
     int status = 0;
     const pid_t pid = ::wait(&status);
-    if (pid < 0) break;
+    if (pid < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
     const auto it = running.find(pid);
     if (it == running.end()) continue;
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) errors.push_back(it->second.id());
+    slot(pid, 0);
+    const std::string id = it->second.id();
     running.erase(it);
+    if (g_interrupted) continue;
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) errors.push_back(id);
     ++done;
     if (!o.quiet)
       bar.update(std::int64_t(done), std::int64_t(todo.size()),
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
+  ::sigaction(SIGINT, &old_int, nullptr);
+  ::sigaction(SIGTERM, &old_term, nullptr);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (g_interrupted) {
+    if (!o.quiet) std::printf("\n");
+    throw InputError("interrupted by signal " + std::to_string(int(g_interrupted)) + " after " +
+                     std::to_string(done) + " of " + std::to_string(todo.size()) + " runs (" +
+                     std::to_string(int(wall_s)) + " s); the runs in flight were stopped and left no run folder; " +
+                     "--resume continues");
+  }
   std::printf("%zu runs in %.1f s on %d parallel jobs\n", done, wall_s, jobs);
   collect(dir, externals, o.quiet);
   if (!errors.empty()) {

@@ -138,6 +138,51 @@ TEST(ExperimentCli, KilledExperimentResumesWithoutRedoingFinishedRuns) {
   fs::remove_all(dir);
 }
 
+// Interrupted (SIGINT to the experiment process alone, as a scheduler's signal or a Ctrl-C passed
+// on), the experiment stops the runs in flight with their `palsim vio` children, says so, exits
+// non-zero without a table, and resumes like a killed one.
+TEST(ExperimentCli, InterruptedExperimentStopsItsRunsAndResumes) {
+  const fs::path dir = palsim::testing::freshTempDir("palsim_experiment", "interrupted");
+  const fs::path out = dir / "exp";
+  const std::string cmd = palsimBinary() + " experiment fov-sweep -c " + sweepConfig(dir).string() + " --out " +
+                          out.string() + " -j 2 -q";
+  const fs::path pidfile = dir / "pid", rcfile = dir / "rc";
+  ASSERT_EQ(std::system(("sh -c '" + cmd + " > " + (dir / "log").string() + " 2>&1 & echo $! > " + pidfile.string() +
+                         "; wait $!; echo $? > " + rcfile.string() + "' &")
+                            .c_str()),
+            0);
+  // Wait until runs are in flight (their temporary folders exist), then interrupt.
+  const fs::path seq_runs = out / "runs" / "palvio_id05_s1";
+  auto inFlight = [&] {
+    if (!fs::exists(seq_runs)) return false;
+    for (const auto& e : fs::directory_iterator(seq_runs))
+      if (e.path().filename().string().find(".tmp-") != std::string::npos) return true;
+    return false;
+  };
+  for (int k = 0; k < 1200 && !(fs::exists(pidfile) && inFlight()); ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(inFlight()) << readFile(dir / "log");
+  const pid_t pid = pid_t(std::stol(readFile(pidfile)));
+  ::kill(pid, SIGINT);
+  for (int k = 0; k < 600 && !fs::exists(rcfile); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(fs::exists(rcfile)) << "the experiment did not stop";
+  EXPECT_NE(std::stoi(readFile(rcfile)), 0);
+  const std::string log = readFile(dir / "log");
+  EXPECT_NE(log.find("interrupted by signal 2"), std::string::npos) << log;
+  EXPECT_NE(log.find("--resume"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(out / "table.csv"));
+  // No process of this experiment is left (the runs and their palsim vio children).
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // ("[p]alsim" keeps the pattern from matching the shell that runs pgrep.)
+  EXPECT_NE(std::system(("pgrep -f '[p]alsim (experiment run|vio) .*" + out.string() + "' > /dev/null").c_str()), 0);
+  const auto r = runPalsim("experiment fov-sweep -c " + sweepConfig(dir).string() + " --out " + out.string() + " --resume -q");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("3 of 3 runs finished"), std::string::npos) << r.out;
+  for (const auto& e : fs::directory_iterator(seq_runs))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+  fs::remove_all(dir);
+}
+
 // The jobs file through GNU parallel, then --collect: the same table as a run in one process.
 TEST(ExperimentCli, JobsFileThroughGnuParallelGivesTheSameTable) {
   ASSERT_EQ(std::system("parallel --version > /dev/null 2>&1"), 0)
