@@ -739,11 +739,21 @@ std::string mdToHtml(const std::string& md) {
   for (std::string line; std::getline(in, line);) {
     if (line.rfind("|", 0) == 0) {
       if (line.rfind("|---", 0) == 0) continue;
+      const bool header = !table;  // a table's first row names its columns
       if (!table) h += "<table>\n", table = true;
       h += "<tr>";
       std::string cell;
       std::istringstream cells(line.substr(1));
-      while (std::getline(cells, cell, '|')) h += "<td>" + htmlEscape(cell) + "</td>";
+      while (std::getline(cells, cell, '|')) {
+        std::string c = htmlEscape(cell);
+        // **bold** (the mean rows) as <b>.
+        for (std::size_t a = c.find("**"); a != std::string::npos; a = c.find("**", a)) {
+          const std::size_t b = c.find("**", a + 2);
+          if (b == std::string::npos) break;
+          c = c.substr(0, a) + "<b>" + c.substr(a + 2, b - a - 2) + "</b>" + c.substr(b + 2);
+        }
+        h += std::string(header ? "<th>" : "<td>") + c + (header ? "</th>" : "</td>");
+      }
       h += "</tr>\n";
     } else {
       if (table) h += "</table>\n", table = false;
@@ -803,7 +813,7 @@ void collect(const fs::path& dir, const std::vector<External>& externals, bool q
   }
   std::string html = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>" + htmlEscape(c.name) +
                      "</title>\n<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto}table{border-collapse:"
-                     "collapse}td{border:1px solid #ccc;padding:2px 8px}img{max-width:100%}</style></head><body>\n";
+                     "collapse}td,th{border:1px solid #ccc;padding:2px 8px}th{background:#eee}img{max-width:100%}</style></head><body>\n";
   html += "<h1>" + htmlEscape(c.name) + " (" + htmlEscape(c.kind) + ")</h1>\n<p>" + std::to_string(done) + " of " +
           std::to_string(rs.size()) + " runs finished. Configuration: <a href=\"experiment.yaml\">experiment.yaml</a>, "
           "<a href=\"vio.yaml\">vio.yaml</a>; tables: <a href=\"table.md\">table.md</a>, <a href=\"table.csv\">table.csv"

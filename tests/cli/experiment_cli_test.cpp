@@ -62,7 +62,8 @@ TEST(ExperimentCli, SweepRunsCollectsBitForBitAndResumes) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "40-120,40,120,1,1,0,%.6g,0,", ate);
   EXPECT_NE(readFile(out / "table.csv").find(buf), std::string::npos) << readFile(out / "table.csv");
-  EXPECT_NE(readFile(out / "report.html").find("<table>"), std::string::npos);
+  EXPECT_NE(readFile(out / "report.html").find("<table>\n<tr><th> band [deg] </th>"), std::string::npos)
+      << readFile(out / "report.html");
 
   // --collect rebuilds the same bytes from the run folders.
   const std::string tables = tableFiles(out);
@@ -233,6 +234,10 @@ TEST(ExperimentCli, Table2RowsAndAnExternalEstimator) {
   EXPECT_EQ(f[1], f[9]);    // ATE
   EXPECT_EQ(f[2], f[10]);   // RPEt
   EXPECT_EQ(f[3], f[11]);   // RPEr
+  // report.html: the mean row in bold, not as markdown asterisks.
+  const std::string html = readFile(out / "report.html");
+  EXPECT_NE(html.find("<td> <b>mean</b> </td>"), std::string::npos) << html;
+  EXPECT_EQ(html.find("**"), std::string::npos) << html;
   fs::remove_all(dir);
 }
 
