@@ -92,9 +92,9 @@ TrackScore scoreTracks(const SequenceTruth& truth, const std::vector<TrackObserv
     Eigen::Vector3d X_world = Eigen::Vector3d::Zero();
     double uncertainty_m = 0;
     std::size_t kept = 0;
-    std::vector<SurfacePoint> other;  ///< other candidates for the world point (surfacesBeside)
+    std::vector<SurfacePoint> other;  ///< other surfaces in the first pixel's window (surfacesBeside)
   };
-  // For the observations of tracks with other candidates: each candidate's projection.
+  // For the later observations of tracks beside a silhouette: each other surface's point, projected.
   struct Alternative {
     Eigen::Vector2d px;
     double err_px;
@@ -152,7 +152,7 @@ TrackScore scoreTracks(const SequenceTruth& truth, const std::vector<TrackObserv
     }
   }
 
-  // Tracks with other candidates: scored against the one they follow (see the header).
+  // Tracks beside a silhouette: counted apart, measured against the surface they follow (see the header).
   {
     std::unordered_map<std::int64_t, std::vector<std::size_t>> later;  // track -> its later observations
     for (std::size_t i = 0; i < s.scored.size(); ++i)
