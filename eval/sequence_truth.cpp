@@ -344,10 +344,9 @@ WorldPoint SequenceTruth::worldPoint(std::size_t frame, const Eigen::Vector2d& p
 }
 
 std::vector<SurfacePoint> SequenceTruth::surfacesBeside(std::size_t frame, const Eigen::Vector2d& px,
-                                                         int radius_px) const {
+                                                         const WorldPoint& wp, int radius_px) const {
   std::vector<SurfacePoint> out;
   if (radius_px < 1) return out;
-  const WorldPoint wp = worldPoint(frame, px);
   if (wp.status != PointStatus::kOk || !std::isfinite(wp.pixel_angle_rad)) return out;
   const std::shared_ptr<const RangeMap> map = rangeMap(frame);
   const int R = radius_px, S = 2 * R + 1;

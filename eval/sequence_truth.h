@@ -239,8 +239,10 @@ class SequenceTruth {
   WorldPoint worldPoint(std::size_t frame, const Eigen::Vector2d& px) const;
 
   /// The other surfaces in the (2 radius_px + 1)^2 pixels around px of frame i (see the top), largest
-  /// first; empty when the pixel has no world point (worldPoint not kOk) or radius_px < 1.
-  std::vector<SurfacePoint> surfacesBeside(std::size_t frame, const Eigen::Vector2d& px, int radius_px) const;
+  /// first. `wp` is worldPoint(frame, px), which the caller already has; empty when it is not kOk or
+  /// radius_px < 1.
+  std::vector<SurfacePoint> surfacesBeside(std::size_t frame, const Eigen::Vector2d& px, const WorldPoint& wp,
+                                           int radius_px) const;
 
   /// X_world [m] in frame j: its true pixel and visibility (see the top). `range_uncertainty_m`
   /// widens the occlusion tolerance by X's own uncertainty along the ray (e.g. WorldPoint's

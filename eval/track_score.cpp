@@ -122,7 +122,7 @@ TrackScore scoreTracks(const SequenceTruth& truth, const std::vector<TrackObserv
       tr.status = wp.status;
       tr.X_world = wp.X_world;
       tr.uncertainty_m = std::isfinite(wp.plane_residual_m) ? wp.plane_residual_m : 0.0;
-      if (wp.status == PointStatus::kOk) tr.other = truth.surfacesBeside(so.frame, o.px, options.support_radius_px);
+      if (wp.status == PointStatus::kOk) tr.other = truth.surfacesBeside(so.frame, o.px, wp, options.support_radius_px);
       so.truth = TruthStatus::kFirst;
       so.true_px = o.px;
       so.err_px = 0;

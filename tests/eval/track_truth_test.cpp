@@ -502,7 +502,7 @@ TEST_F(TrackTruth, TracksBesideASilhouetteAreScoredAgainstTheSurfaceTheyFollow) 
       const Eigen::Vector2d p(u + 0.25, v + 0.25);
       const eval::WorldPoint wp = truth_->worldPoint(0, p);
       if (wp.status != eval::PointStatus::kOk) continue;
-      const std::vector<eval::SurfacePoint> other = truth_->surfacesBeside(0, p, R);
+      const std::vector<eval::SurfacePoint> other = truth_->surfacesBeside(0, p, wp, R);
       if (other.size() != 1 || std::abs(other[0].range_m - wp.range_m) < 0.25 * wp.range_m) continue;
       // A clean silhouette: every pixel of the window within 8 % of either depth (two surfaces that
       // are not seen at grazing incidence). The other surface's pixel centres are those near its depth.
