@@ -66,7 +66,7 @@ struct ExperimentConfig {
   /// rendered with this exposure (0 = no blur anywhere).
   double blur_min_yaw_radps = 0, blur_exposure_s = 0;
   int blur_samples = 1;
-  std::string vio_config;     ///< a vio.yaml (empty: the defaults)
+  std::string vio_config;     ///< a vio.yaml (default: config/vio/experiment.yaml; empty: the VIO's defaults)
   std::string sequences_dir;  ///< empty: DIR/sequences
 };
 
@@ -93,6 +93,8 @@ ExperimentConfig defaults(const std::string& kind) {
   ExperimentConfig c;
   c.kind = kind;
   c.profiles = defaultProfiles();
+  // The VIO options over its defaults that the paper's experiments use (the back end at 10 Hz).
+  c.vio_config = dataDir() + "/config/vio/experiment.yaml";
   if (kind == "fov-sweep") {
     c.name = "fov_sweep";
     c.seeds = {1, 2, 3};
@@ -412,7 +414,8 @@ fs::path ensureSequence(const ExperimentConfig& c, const fs::path& dir, const Ru
   return seq;
 }
 
-std::string runYaml(const ExperimentConfig& c, const RunId& r, const std::vector<std::string>& cmd, double wall_s) {
+std::string runYaml(const ExperimentConfig& c, const RunId& r, const std::vector<std::string>& cmd, double wall_s,
+                    std::size_t runs_in_process) {
   YAML::Emitter y;
   y << YAML::BeginMap;
   y << YAML::Key << "experiment" << YAML::Value << c.name;
@@ -426,44 +429,69 @@ std::string runYaml(const ExperimentConfig& c, const RunId& r, const std::vector
   for (const std::string& a : cmd) line += (line.empty() ? "" : " ") + a;
   y << YAML::Key << "command" << YAML::Value << line;
   y << YAML::Key << "wall_s" << YAML::Value << wall_s;
+  y << YAML::Key << "runs_in_process" << YAML::Value << runs_in_process;
   y << YAML::EndMap;
   return std::string(y.c_str()) + "\n";
 }
 
-// One run: the sequence (generated if needed), `palsim vio` on it with the band into a temporary
-// folder, its score (eval.json), run.yaml last, then the rename into place.
-void runOne(const fs::path& dir, const std::string& run_id) {
+// Runs of one sequence in one process: the sequence (generated if needed), one `palsim vio` over
+// all their bands (each image decoded once; each band's result is that of a run by itself, bit for
+// bit) into temporary folders, each run's score (eval.json), run.yaml last, then the renames into
+// place. threads > 0: the OpenCV threads of palsim vio.
+void runOne(const fs::path& dir, const std::vector<std::string>& run_ids, int threads) {
   const ExperimentConfig c = readResolved(dir);
-  std::optional<RunId> found;
-  for (const RunId& r : runsOf(c))
-    if (r.id() == run_id) found = r;
-  if (!found) throw InputError(dir.string() + ": no run '" + run_id + "' in experiment.yaml");
-  const RunId& r = *found;
-  if (finished(dir, r)) {
-    std::printf("%s: finished already\n", run_id.c_str());
-    return;
+  std::vector<RunId> runs;
+  for (const std::string& id : run_ids) {
+    std::optional<RunId> found;
+    for (const RunId& r : runsOf(c))
+      if (r.id() == id) found = r;
+    if (!found) throw InputError(dir.string() + ": no run '" + id + "' in experiment.yaml");
+    if (!runs.empty() && found->seq() != runs.front().seq())
+      throw InputError(id + ": not a run of " + runs.front().seq() + " (the runs of one process share a sequence)");
+    if (finished(dir, *found)) {
+      std::printf("%s: finished already\n", id.c_str());
+      continue;
+    }
+    runs.push_back(*found);
   }
+  if (runs.empty()) return;
   const auto t0 = std::chrono::steady_clock::now();
-  const fs::path seq = ensureSequence(c, dir, r);
-  const fs::path final_dir = runDir(dir, r);
-  const fs::path tmp = final_dir.parent_path() / (r.band.label + ".tmp-" + std::to_string(::getpid()));
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
+  const fs::path seq = ensureSequence(c, dir, runs.front());
+  const std::string suffix = ".tmp-" + std::to_string(::getpid());
+  const fs::path seq_runs = runDir(dir, runs.front()).parent_path();
   std::vector<std::string> cmd = {selfExe(), "vio", seq.string(), "--config", (dir / "vio.yaml").string(), "--out",
-                                  (tmp / "est.tum").string(), "-q"};
-  if (r.band.deg) cmd.insert(cmd.end(), {"--band", std::to_string(r.band.deg->first) + ":" + std::to_string(r.band.deg->second)});
-  const int rc = waitFor(spawn(cmd, (tmp / "vio.log").string()));
+                                  (seq_runs / ("{band}" + suffix) / "est.tum").string(), "-q"};
+  if (threads > 0) cmd.insert(cmd.end(), {"--threads", std::to_string(threads)});
+  for (const RunId& r : runs) {
+    const fs::path tmp = seq_runs / (r.band.label + suffix);
+    fs::remove_all(tmp);
+    fs::create_directories(tmp);
+    cmd.insert(cmd.end(), {"--band", r.band.deg ? std::to_string(r.band.deg->first) + ":" + std::to_string(r.band.deg->second)
+                                                : std::string("full")});
+  }
+  const fs::path first_tmp = seq_runs / (runs.front().band.label + suffix);
+  const int rc = waitFor(spawn(cmd, (first_tmp / "vio.log").string()));
   if (rc != 0)
-    throw InputError(run_id + ": palsim vio exited with " + std::to_string(rc) + " (its log: " + (tmp / "vio.log").string() + ")");
-  eval::VioRunScore score = eval::scoreVioRun(seq.string(), tmp.string());
-  nlohmann::ordered_json j = score.toJson();
-  j["run_dir"] = final_dir.string();
+    throw InputError(runs.front().seq() + ": palsim vio exited with " + std::to_string(rc) + " (its log: " +
+                     (first_tmp / "vio.log").string() + ")");
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  writeFilesAtomically({{(tmp / "eval.json").string(), j.dump(1) + "\n"}});
-  writeFilesAtomically({{(tmp / "run.yaml").string(), runYaml(c, r, cmd, wall_s)}});
-  fs::remove_all(final_dir);
-  fs::rename(tmp, final_dir);
-  std::printf("%s: done in %.1f s\n", run_id.c_str(), wall_s);
+  // The log of the process goes into each of its runs.
+  for (const RunId& r : runs) {
+    const fs::path tmp = seq_runs / (r.band.label + suffix);
+    if (tmp != first_tmp) fs::copy_file(first_tmp / "vio.log", tmp / "vio.log", fs::copy_options::overwrite_existing);
+  }
+  for (const RunId& r : runs) {
+    const fs::path tmp = seq_runs / (r.band.label + suffix);
+    eval::VioRunScore score = eval::scoreVioRun(seq.string(), tmp.string());
+    nlohmann::ordered_json j = score.toJson();
+    const fs::path final_dir = runDir(dir, r);
+    j["run_dir"] = final_dir.string();
+    writeFilesAtomically({{(tmp / "eval.json").string(), j.dump(1) + "\n"}});
+    writeFilesAtomically({{(tmp / "run.yaml").string(), runYaml(c, r, cmd, wall_s, runs.size())}});
+    fs::remove_all(final_dir);
+    fs::rename(tmp, final_dir);
+    std::printf("%s: done (%zu run(s) in one process, %.1f s)\n", r.id().c_str(), runs.size(), wall_s);
+  }
 }
 
 // Temporaries of runs whose process is gone (a killed experiment).
@@ -840,6 +868,7 @@ struct ExperimentCliOptions {
   std::string kind, config, out, jobs_file;
   bool resume = false, collect_only = false, quiet = false;
   int jobs = 0;
+  int bands_per_job = 0;  ///< runs of a sequence in one process (0: all its unfinished ones)
   std::vector<std::string> externals;
 };
 
@@ -887,21 +916,43 @@ void runExperiment(const ExperimentCliOptions& o) {
   const std::vector<RunId> all = runsOf(c);
   for (const RunId& r : all)
     if (!finished(dir, r)) todo.push_back(r);
-  std::printf("experiment %s (%s): %zu sequences x %zu bands = %zu runs, %zu to do, into %s\n", c.name.c_str(),
-              c.kind.c_str(), c.profiles.size() * c.seeds.size(), c.bands.size(), all.size(), todo.size(), dir.c_str());
+  // Jobs: the unfinished runs of a sequence, o.bands_per_job at a time (0: all of them), in one
+  // process each (the images decoded once for all its bands).
+  std::vector<std::vector<RunId>> jobs_todo;
+  for (const RunId& r : todo) {
+    if (jobs_todo.empty() || jobs_todo.back().front().seq() != r.seq() ||
+        (o.bands_per_job > 0 && int(jobs_todo.back().size()) >= o.bands_per_job))
+      jobs_todo.push_back({});
+    jobs_todo.back().push_back(r);
+  }
+  std::printf("experiment %s (%s): %zu sequences x %zu bands = %zu runs, %zu to do in %zu jobs, into %s\n",
+              c.name.c_str(), c.kind.c_str(), c.profiles.size() * c.seeds.size(), c.bands.size(), all.size(),
+              todo.size(), jobs_todo.size(), dir.c_str());
   std::fflush(stdout);
+  auto runCommand = [&](const std::vector<RunId>& job) {
+    std::vector<std::string> a = {selfExe(), "experiment", "run", fs::absolute(dir).string()};
+    for (const RunId& r : job) a.push_back(r.id());
+    return a;
+  };
   if (!o.jobs_file.empty()) {
     std::string lines;
-    for (const RunId& r : todo) lines += selfExe() + " experiment run " + fs::absolute(dir).string() + " " + r.id() + "\n";
+    for (const auto& job : jobs_todo) {
+      std::string line;
+      for (const std::string& a : runCommand(job)) line += (line.empty() ? "" : " ") + a;
+      lines += line + "\n";
+    }
     writeFilesAtomically({{o.jobs_file, lines}});
-    std::printf("wrote %zu job lines to %s; run them (GNU parallel, tools/cluster/), then --collect\n", todo.size(),
-                o.jobs_file.c_str());
+    std::printf("wrote %zu job lines (%zu runs) to %s; run them (GNU parallel, tools/cluster/), then --collect\n",
+                jobs_todo.size(), todo.size(), o.jobs_file.c_str());
     return;
   }
-  const int jobs = o.jobs > 0 ? o.jobs : std::max(1, int(std::thread::hardware_concurrency()));
+  const int cores = std::max(1, int(std::thread::hardware_concurrency()));
+  const int jobs = o.jobs > 0 ? o.jobs : cores;
+  // The cores shared out: each job's palsim vio gets cores / jobs OpenCV threads (at least one).
+  const int threads = std::max(1, cores / jobs);
   ProgressBar bar("experiment", "runs");
   const auto t0 = std::chrono::steady_clock::now();
-  std::map<pid_t, RunId> running;
+  std::map<pid_t, std::vector<RunId>> running;
   std::size_t next = 0, done = 0;
   std::vector<std::string> errors;
   fs::create_directories(dir / "logs");
@@ -923,17 +974,19 @@ void runExperiment(const ExperimentCliOptions& o) {
         return;
       }
   };
-  while ((next < todo.size() && !g_interrupted) || !running.empty()) {
-    while (!g_interrupted && next < todo.size() && int(running.size()) < jobs && int(running.size()) < kMaxRunning) {
-      const RunId& r = todo[next++];
-      std::string log_name = r.id();
+  while ((next < jobs_todo.size() && !g_interrupted) || !running.empty()) {
+    while (!g_interrupted && next < jobs_todo.size() && int(running.size()) < jobs && int(running.size()) < kMaxRunning) {
+      const std::vector<RunId>& job = jobs_todo[next++];
+      std::string log_name = job.front().id();
+      if (job.size() > 1) log_name = job.front().seq() + "_" + std::to_string(job.size()) + "runs_from_" + job.front().band.label;
       std::replace(log_name.begin(), log_name.end(), '/', '_');
-      // Signals wait until the new run is in the table, so the handler cannot miss it.
+      std::vector<std::string> argv = runCommand(job);
+      argv.insert(argv.end(), {"--threads", std::to_string(threads)});
+      // Signals wait until the new job is in the table, so the handler cannot miss it.
       sigset_t old;
       ::sigprocmask(SIG_BLOCK, &block, &old);
-      const pid_t pid =
-          spawn({selfExe(), "experiment", "run", dir.string(), r.id()}, (dir / "logs" / (log_name + ".log")).string(), true);
-      running[pid] = r;
+      const pid_t pid = spawn(argv, (dir / "logs" / (log_name + ".log")).string(), true);
+      running[pid] = job;
       slot(0, pid);
       ::sigprocmask(SIG_SETMASK, &old, nullptr);
     }
@@ -946,11 +999,12 @@ void runExperiment(const ExperimentCliOptions& o) {
     const auto it = running.find(pid);
     if (it == running.end()) continue;
     slot(pid, 0);
-    const std::string id = it->second.id();
+    const std::vector<RunId> job = it->second;
     running.erase(it);
     if (g_interrupted) continue;
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) errors.push_back(id);
-    ++done;
+    for (const RunId& r : job)
+      if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !finished(dir, r)) errors.push_back(r.id());
+    done += job.size();
     if (!o.quiet)
       bar.update(std::int64_t(done), std::int64_t(todo.size()),
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
@@ -965,7 +1019,7 @@ void runExperiment(const ExperimentCliOptions& o) {
                      std::to_string(int(wall_s)) + " s); the runs in flight were stopped and left no run folder; " +
                      "--resume continues");
   }
-  std::printf("%zu runs in %.1f s on %d parallel jobs\n", done, wall_s, jobs);
+  std::printf("%zu runs in %.1f s, %zu jobs on %d at a time\n", done, wall_s, jobs_todo.size(), jobs);
   collect(dir, externals, o.quiet);
   if (!errors.empty()) {
     std::string list;
@@ -984,7 +1038,11 @@ void addExperimentCommand(CLI::App& app) {
     s->add_option("--config,-c", o->config, "exp.yaml: profiles, seeds, bands, calibration, duration_s, camera, blur, vio, sequences_dir");
     s->add_option("--out,-o", o->out, "Experiment folder")->required();
     s->add_flag("--resume", o->resume, "Continue an experiment in --out: finished runs are not redone");
-    s->add_option("--jobs,-j", o->jobs, "Runs at a time (default: the number of cores)");
+    s->add_option("--jobs,-j", o->jobs, "Jobs at a time (default: the number of cores)");
+    s->add_option("--bands-per-job", o->bands_per_job,
+                  "Runs of one sequence in one process, which decodes its images once for all of them (default 0: "
+                  "all its bands; 1: one process per run). The results are the same bit for bit")
+        ->check(CLI::NonNegativeNumber);
     s->add_option("--jobs-file", o->jobs_file, "Write one command line per unfinished run and stop (GNU parallel, Slurm)");
     s->add_flag("--collect", o->collect_only, "Build the tables, plots and report.html from the finished run folders");
     s->add_option("--external", o->externals, "NAME=DIR[@camera]: another estimator's TUM files DIR/<profile>_s<seed>.tum, scored alike");
@@ -999,11 +1057,17 @@ void addExperimentCommand(CLI::App& app) {
     common(s, o.get());
     s->callback([o] { runExperiment(*o); });
   }
-  auto run = std::make_shared<std::pair<std::string, std::string>>();
-  CLI::App* r = e->add_subcommand("run", "One run of an experiment folder (what --jobs-file lists)");
-  r->add_option("DIR", run->first, "Experiment folder")->required();
-  r->add_option("RUN_ID", run->second, "<profile>_s<seed>/<band>")->required();
-  r->callback([run] { runOne(run->first, run->second); });
+  struct RunCli {
+    std::string dir;
+    std::vector<std::string> ids;
+    int threads = -1;
+  };
+  auto run = std::make_shared<RunCli>();
+  CLI::App* r = e->add_subcommand("run", "Runs of one sequence of an experiment folder, in one process (what --jobs-file lists)");
+  r->add_option("DIR", run->dir, "Experiment folder")->required();
+  r->add_option("RUN_ID", run->ids, "<profile>_s<seed>/<band>, one or more of the same sequence")->required();
+  r->add_option("--threads", run->threads, "OpenCV threads of palsim vio (default: all cores)");
+  r->callback([run] { runOne(run->dir, run->ids, run->threads); });
 }
 
 }  // namespace palsim::cli

@@ -45,7 +45,7 @@ struct VioCliOptions {
   std::string calib;
   std::string imu_calib;
   std::string image_topic, imu_topic;
-  std::string band;
+  std::vector<std::string> bands;  ///< --band, repeatable: MIN:MAX or "full"
   std::string frames;
   std::optional<double> td;
   std::string out = "palsim_vio/est.tum";
@@ -300,11 +300,46 @@ struct Summary {
   double first_init_s = NAN;
 };
 
+// One --band: "full" (the configuration's band, the calibration's by default) or MIN:MAX degrees,
+// and its label in output paths ({band}): "full" or "MIN-MAX" (40-120).
+struct BandArg {
+  std::string label;
+  std::optional<std::pair<double, double>> deg;
+};
+
+BandArg parseBand(const std::string& text) {
+  if (text == "full") return {"full", std::nullopt};
+  const auto deg = parseRange(text, "--band");
+  if (!(deg.first >= 0 && deg.first < deg.second && deg.second <= 180))
+    throw InputError("--band '" + text + "': expected 0 <= MIN < MAX <= 180 degrees, or full");
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g-%g", deg.first, deg.second);
+  return {buf, deg};
+}
+
+std::string withBand(std::string path, const std::string& label) {
+  for (std::size_t k; (k = path.find("{band}")) != std::string::npos;) path.replace(k, 6, label);
+  return path;
+}
+
 void runVioCommand(const VioCliOptions& o) {
   if (o.threads > 0) cv::setNumThreads(o.threads);
   VioConfig cfg;
   if (!o.config.empty()) loadVioConfig(o.config, &cfg);
-  if (!o.band.empty()) cfg.estimator.tracker.band_deg = parseRange(o.band, "--band");
+  std::vector<BandArg> bands;
+  for (const std::string& b : o.bands) bands.push_back(parseBand(b));
+  if (bands.size() > 1) {
+    if (o.print_config) throw InputError("--print-config: give at most one --band");
+    if (o.out.find("{band}") == std::string::npos)
+      throw InputError("--out '" + o.out + "': with several --band it must hold {band} (each band's label: full, 40-120)");
+    if (!o.report.empty() && o.report.find("{band}") == std::string::npos)
+      throw InputError("--report '" + o.report + "': with several --band it must hold {band}");
+    for (std::size_t i = 0; i < bands.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j)
+        if (bands[i].label == bands[j].label) throw InputError("--band " + bands[i].label + ": given twice");
+  }
+  if (bands.empty()) bands.push_back({"full", std::nullopt});
+  if (bands.size() == 1 && bands[0].deg) cfg.estimator.tracker.band_deg = bands[0].deg;
   if (o.print_config) {
     std::fputs(writeVioConfig(cfg).c_str(), stdout);
     return;
@@ -365,13 +400,19 @@ void runVioCommand(const VioCliOptions& o) {
     if (!r.overridden.empty()) std::printf("%s: overridden %s\n", o.calib.c_str(), list(r.overridden).c_str());
     if (!r.ignored.empty()) std::printf("%s: ignored (not used by palsim's VIO) %s\n", o.calib.c_str(), list(r.ignored).c_str());
   }
-  try {
-    cfg.estimator.validate();
-  } catch (const std::invalid_argument& e) {
-    throw InputError(std::string("vio options: ") + e.what());
+  // Each band's configuration.
+  std::vector<VioConfig> cfgs;
+  for (const BandArg& b : bands) {
+    cfgs.push_back(cfg);
+    if (b.deg) cfgs.back().estimator.tracker.band_deg = b.deg;
+    try {
+      cfgs.back().estimator.validate();
+    } catch (const std::invalid_argument& e) {
+      throw InputError(std::string("vio options") + (bands.size() > 1 ? " (band " + b.label + ")" : "") + ": " + e.what());
+    }
   }
   vio::SequenceVioOptions so;
-  so.estimator = cfg.estimator;
+  so.estimator = cfgs.front().estimator;
   if (!o.frames.empty()) {
     const auto [a, b] = parseRange(o.frames, "--frames", /*open_ends=*/true);
     so.first_frame = std::isfinite(a) ? std::int64_t(a) : 0;
@@ -393,53 +434,78 @@ void runVioCommand(const VioCliOptions& o) {
     so.progress = [&](std::int64_t done, std::int64_t total) {
       bar.update(done, total, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     };
-  const vio::SequenceVioResult r = vio::runVio(seq, so);
+  // One band: the pipelined run (front end on its own thread). Several: every image decoded once
+  // for all of them (the same results, bit for bit, as one run per band).
+  std::vector<vio::SequenceVioResult> results;
+  if (bands.size() == 1) {
+    results.push_back(vio::runVio(seq, so));
+  } else {
+    std::vector<vio::EstimatorOptions> eos;
+    for (const VioConfig& c : cfgs) eos.push_back(c.estimator);
+    results = vio::runVioMany(seq, so, eos);
+  }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  // Outputs, all or nothing.
-  const fs::path out(o.out);
-  const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
-  const trajectories::PoseList est = trajectoryOf(r.frames);
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw InputError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
-  writeFilesAtomically({{o.out, trajectories::formatTum(est, o.out)},
-                        {(dir / "frames.csv").string(), framesCsv(r.frames)},
-                        {(dir / "init.csv").string(), initCsv(r.inits)},
-                        {(dir / "vio.yaml").string(), writeVioConfig(cfg)}});
-
-  Summary s;
-  std::map<std::string, int> failures;
-  for (const vio::FrameResult& f : r.frames) {
-    ++s.frames;
-    s.with_state += f.has_state;
-    if (f.status == vio::FrameStatus::kFailed) ++s.failures, ++failures[f.message];
-    if (f.status == vio::FrameStatus::kInitialized) {
-      if (s.inits == 0) s.first_init_s = 1e-9 * double(f.t_ns - r.frames.front().t_ns);
-      ++s.inits;
-    }
+  // Outputs, all or nothing (every band's).
+  std::vector<std::pair<std::string, std::string>> files;
+  for (std::size_t i = 0; i < bands.size(); ++i) {
+    const std::string out_i = withBand(o.out, bands[i].label);
+    const fs::path out(out_i);
+    const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw InputError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+    const vio::SequenceVioResult& r = results[i];
+    files.push_back({out_i, trajectories::formatTum(trajectoryOf(r.frames), out_i)});
+    files.push_back({(dir / "frames.csv").string(), framesCsv(r.frames)});
+    files.push_back({(dir / "init.csv").string(), initCsv(r.inits)});
+    files.push_back({(dir / "vio.yaml").string(), writeVioConfig(cfgs[i])});
   }
-  std::printf("%zu frames in %.1f s (%.1f frames/s); %zu with a state; initialized %zu time(s), first after %.2f s of "
-              "the run; %zu failure(s)\n",
-              s.frames, wall_s, double(s.frames) / wall_s, s.with_state, s.inits, s.first_init_s, s.failures);
-  for (const auto& [why, n] : failures) std::printf("  failure x%d: %s\n", n, why.c_str());
-  printTiming(r.frames);
-  std::printf("wrote %s, %s, %s, %s\n", o.out.c_str(), (dir / "frames.csv").c_str(), (dir / "init.csv").c_str(),
-              (dir / "vio.yaml").c_str());
+  for (std::size_t i = 0; i < files.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (files[i].first == files[j].first) throw InputError("--out '" + o.out + "': two bands write " + files[i].first);
+  writeFilesAtomically(files);
 
   // Against the ground truth, when SEQ has it: the table of `palsim eval-vio`, its summary line last.
   const bool has_truth = fs::exists(fs::path(o.seq) / "groundtruth.tum") &&
                          fs::exists(fs::path(o.seq) / "mav0/state_groundtruth_estimate0/data.csv");
-  if (has_truth) {
-    eval::VioReportOptions ro;
-    ro.est_file = out.filename().string();
-    const eval::VioRunScore score = eval::scoreVioRun(o.seq, dir.string(), ro);
-    if (!o.report.empty()) eval::writeVioReport(score, o.report, {plotScriptPath(), ""});
-    std::fputs(score.table().c_str(), stdout);
-    if (!o.report.empty()) std::printf("\nwrote %s/index.html (report.json and the pictures beside it)\n", o.report.c_str());
-    std::printf("%s\n", score.summaryLine().c_str());
-  } else if (!o.report.empty()) {
+  if (!has_truth && !o.report.empty())
     throw InputError("--report: " + o.seq + " has no ground truth (groundtruth.tum, mav0/state_groundtruth_estimate0/)");
+  for (std::size_t i = 0; i < bands.size(); ++i) {
+    const vio::SequenceVioResult& r = results[i];
+    const std::string out_i = withBand(o.out, bands[i].label);
+    const fs::path out(out_i);
+    const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
+    if (bands.size() > 1) std::printf("\n== band %s ==\n", bands[i].label.c_str());
+    Summary s;
+    std::map<std::string, int> failures;
+    for (const vio::FrameResult& f : r.frames) {
+      ++s.frames;
+      s.with_state += f.has_state;
+      if (f.status == vio::FrameStatus::kFailed) ++s.failures, ++failures[f.message];
+      if (f.status == vio::FrameStatus::kInitialized) {
+        if (s.inits == 0) s.first_init_s = 1e-9 * double(f.t_ns - r.frames.front().t_ns);
+        ++s.inits;
+      }
+    }
+    std::printf("%zu frames in %.1f s (%.1f frames/s%s); %zu with a state; initialized %zu time(s), first after %.2f s "
+                "of the run; %zu failure(s)\n",
+                s.frames, wall_s, double(s.frames) / wall_s, bands.size() > 1 ? ", all bands" : "", s.with_state, s.inits,
+                s.first_init_s, s.failures);
+    for (const auto& [why, n] : failures) std::printf("  failure x%d: %s\n", n, why.c_str());
+    printTiming(r.frames);
+    std::printf("wrote %s, %s, %s, %s\n", out_i.c_str(), (dir / "frames.csv").c_str(), (dir / "init.csv").c_str(),
+                (dir / "vio.yaml").c_str());
+    if (has_truth) {
+      eval::VioReportOptions ro;
+      ro.est_file = out.filename().string();
+      const eval::VioRunScore score = eval::scoreVioRun(o.seq, dir.string(), ro);
+      const std::string report = withBand(o.report, bands[i].label);
+      if (!report.empty()) eval::writeVioReport(score, report, {plotScriptPath(), ""});
+      std::fputs(score.table().c_str(), stdout);
+      if (!report.empty()) std::printf("\nwrote %s/index.html (report.json and the pictures beside it)\n", report.c_str());
+      std::printf("%s\n", score.summaryLine().c_str());
+    }
   }
   std::fflush(stdout);
 }
@@ -504,7 +570,11 @@ void addVioRun(CLI::App& app, CLI::App* vio) {
   vio->add_option("--imu-topic", o->imu_topic,
                   "Bag: sensor_msgs/Imu topic (default: the calibration file's imu_topic, else the Kalibr imu yaml's "
                   "rostopic, else the bag's only one)");
-  vio->add_option("--band", o->band, "Valid band MIN:MAX in degrees from the optical axis (default: the calibration's)");
+  vio->add_option("--band", o->bands,
+                  "Valid band MIN:MAX in degrees from the optical axis, or full (default: the calibration's). Repeat it "
+                  "to run several bands in one pass, each image decoded once; --out (and --report) then hold {band}, "
+                  "replaced by each band's label (full, 40-120)")
+      ->take_all();
   vio->add_option("--frames", o->frames, "Frames A:B of the image list (B exclusive)");
   vio->add_option("--td", o->td,
                   "Camera-IMU time offset to start from [s] (t_imu = t_image + td) instead of the calibration's");

@@ -95,13 +95,14 @@ TEST(ExperimentCli, SweepRunsCollectsBitForBitAndResumes) {
   fs::remove_all(dir);
 }
 
-// Killed in the middle (the whole process group, as a cluster's kill or a power cut would), the
+// Killed in the middle (every process of it, as a cluster's kill or a power cut would), the
 // experiment resumes: runs that finished are not redone, and nothing unfinished looks finished.
 TEST(ExperimentCli, KilledExperimentResumesWithoutRedoingFinishedRuns) {
   const fs::path dir = palsim::testing::freshTempDir("palsim_experiment", "killed");
   const fs::path out = dir / "exp";
+  // One process per run (--bands-per-job 1), so that some finish before the kill.
   const std::string cmd = palsimBinary() + " experiment fov-sweep -c " + sweepConfig(dir).string() + " --out " +
-                          out.string() + " -j 1 -q";
+                          out.string() + " -j 1 --bands-per-job 1 -q";
   const fs::path pidfile = dir / "pid";
   ASSERT_EQ(std::system(("setsid sh -c '" + cmd + "' > " + (dir / "log").string() + " 2>&1 & echo $! > " +
                          pidfile.string()).c_str()),
@@ -112,7 +113,11 @@ TEST(ExperimentCli, KilledExperimentResumesWithoutRedoingFinishedRuns) {
   const fs::path first = out / "runs" / "palvio_id05_s1" / "40-120" / "run.yaml";
   for (int k = 0; k < 1200 && !fs::exists(first); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_TRUE(fs::exists(first)) << readFile(dir / "log");
+  // Every process at once: the experiment's group and the runs, which lead groups of their own.
+  // ("[p]alsim" keeps the pattern from matching the shell that runs pkill.)
   ::kill(-pgid, SIGKILL);
+  const int pkill_rc = std::system(("pkill -KILL -f '[p]alsim .*" + out.string() + "'").c_str());
+  (void)pkill_rc;  // 1 when nothing was left to kill
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   int done = 0;
   for (const char* b : {"40-120", "40-90", "60-120"}) {
@@ -185,18 +190,26 @@ TEST(ExperimentCli, InterruptedExperimentStopsItsRunsAndResumes) {
 }
 
 // The jobs file through GNU parallel, then --collect: the same table as a run in one process.
+// The experiment in one process runs the three bands in one palsim vio (the default); the jobs
+// file splits them two and one (--bands-per-job 2): the same bytes either way.
 TEST(ExperimentCli, JobsFileThroughGnuParallelGivesTheSameTable) {
   ASSERT_EQ(std::system("parallel --version > /dev/null 2>&1"), 0)
       << "GNU parallel is missing (Debian package 'parallel'; tools/setup.sh installs it)";
   const fs::path dir = palsim::testing::freshTempDir("palsim_experiment", "parallel");
   const fs::path one = dir / "one", par = dir / "par";
-  ASSERT_EQ(runPalsim("experiment fov-sweep -c " + sweepConfig(dir).string() + " --out " + one.string() + " -q").exit_code, 0);
+  const auto o = runPalsim("experiment fov-sweep -c " + sweepConfig(dir).string() + " --out " + one.string() + " -q");
+  ASSERT_EQ(o.exit_code, 0) << o.out;
+  EXPECT_NE(o.out.find("3 to do in 1 jobs"), std::string::npos) << o.out;
+  EXPECT_NE(readFile(one / "runs" / "palvio_id05_s1" / "60-120" / "run.yaml").find("runs_in_process: 3"),
+            std::string::npos);
   const auto j = runPalsim("experiment fov-sweep -c " + sweepConfig(dir).string() + " --out " + par.string() +
-                           " --jobs-file " + (dir / "jobs.txt").string());
+                           " --bands-per-job 2 --jobs-file " + (dir / "jobs.txt").string());
   ASSERT_EQ(j.exit_code, 0) << j.out;
   const std::string jobs = readFile(dir / "jobs.txt");
-  EXPECT_EQ(lines(jobs), 3u);
+  EXPECT_EQ(lines(jobs), 2u);
   EXPECT_NE(jobs.find(" experiment run "), std::string::npos);
+  EXPECT_NE(jobs.find(" palvio_id05_s1/40-120 palvio_id05_s1/40-90\n"), std::string::npos) << jobs;
+  EXPECT_NE(jobs.find(" palvio_id05_s1/60-120\n"), std::string::npos) << jobs;
   ASSERT_EQ(std::system(("parallel -j 2 < " + (dir / "jobs.txt").string() + " > " + (dir / "parallel.log").string() + " 2>&1").c_str()), 0)
       << readFile(dir / "parallel.log");
   const auto c = runPalsim("experiment fov-sweep --out " + par.string() + " --collect -q");

@@ -189,6 +189,65 @@ std::string fileText(const fs::path& p) {
   return ss.str();
 }
 
+// frames.csv without its timing columns (ms_*): what two runs of the same estimator share.
+std::string framesWithoutTimes(const fs::path& p) {
+  std::istringstream in(fileText(p));
+  std::string line, out;
+  std::vector<bool> keep;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (keep.empty())
+      for (const std::string& name : f) keep.push_back(name.rfind("ms_", 0) != 0);
+    for (std::size_t k = 0; k < f.size() && k < keep.size(); ++k)
+      if (keep[k]) out += f[k] + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+// Several bands in one pass (each image decoded once): each band's outputs are those of a run of
+// that band alone, bit for bit; the band labels name the folders; misuse is an error that writes
+// nothing.
+TEST(VioRunCli, SeveralBandsInOnePassEqualOneRunPerBand) {
+  const fs::path seq = runSequenceDir();
+  const fs::path out = palsim::testing::freshTempDir("palsim_vio_run", "bands");
+  const auto r = runPalsim("vio " + seq.string() + " --band 40:120 --band 50:90 --band full --out " +
+                           (out / "{band}" / "est.tum").string() + " --threads 2 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("== band 50-90 =="), std::string::npos) << r.out;
+  for (const std::string band : {"40:120", "50:90", "full"}) {
+    const std::string label = band == "full" ? "full" : (band == "40:120" ? "40-120" : "50-90");
+    const fs::path alone = out / ("alone_" + label);
+    const auto a = runPalsim("vio " + seq.string() + (band == "full" ? "" : " --band " + band) + " --out " +
+                             (alone / "est.tum").string() + " -q");
+    ASSERT_EQ(a.exit_code, 0) << a.out;
+    EXPECT_GT(dataLines(alone / "est.tum"), 15u) << label;
+    EXPECT_EQ(fileText(out / label / "est.tum"), fileText(alone / "est.tum")) << label;
+    EXPECT_EQ(fileText(out / label / "init.csv"), fileText(alone / "init.csv")) << label;
+    EXPECT_EQ(fileText(out / label / "vio.yaml"), fileText(alone / "vio.yaml")) << label;
+    EXPECT_EQ(framesWithoutTimes(out / label / "frames.csv"), framesWithoutTimes(alone / "frames.csv")) << label;
+  }
+  // The bands differ (the mask is the front end's): 50-90 is not 40-120.
+  EXPECT_NE(fileText(out / "50-90" / "est.tum"), fileText(out / "40-120" / "est.tum"));
+
+  const auto no_pattern = runPalsim("vio " + seq.string() + " --band 40:120 --band 50:90 --out " +
+                                    (out / "x" / "est.tum").string() + " -q");
+  EXPECT_NE(no_pattern.exit_code, 0);
+  EXPECT_NE(no_pattern.out.find("{band}"), std::string::npos) << no_pattern.out;
+  const auto twice = runPalsim("vio " + seq.string() + " --band 40:120 --band 40:120 --out " +
+                               (out / "y" / "{band}" / "est.tum").string() + " -q");
+  EXPECT_NE(twice.exit_code, 0);
+  EXPECT_NE(twice.out.find("given twice"), std::string::npos) << twice.out;
+  const auto bad = runPalsim("vio " + seq.string() + " --band 40:120 --band 90:40 --out " +
+                             (out / "z" / "{band}" / "est.tum").string() + " -q");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.out.find("0 <= MIN < MAX <= 180"), std::string::npos) << bad.out;
+  for (const char* d : {"x", "y", "z"}) EXPECT_FALSE(fs::exists(out / d)) << d;
+  fs::remove_all(out);
+}
+
 // The same sequence as a folder and as a ROS1 bag with the generated LF-VIO config, given as it is
 // (topics, camera, extrinsics and td from it): the same trajectory, byte for byte, with the IMU
 // noise fixed in a vio.yaml for both runs and with the defaults (the folder's noise from its

@@ -43,4 +43,12 @@ struct SequenceVioResult {
 /// bad options; EurocError-like std::runtime_error when seq has no IMU.
 SequenceVioResult runVio(const io::EurocSequence& seq, const SequenceVioOptions& options);
 
+/// Several estimators over the same frames, each image read and decoded once (a band sweep on one
+/// sequence): result i is what runVio gives with options.estimator = estimators[i], bit for bit.
+/// Per frame the estimators run side by side on OpenCV's threads (one after the other under
+/// cv::setNumThreads(1)); options.estimator and options.pipelined are not used. read_ms is the
+/// shared reading time, in every result.
+std::vector<SequenceVioResult> runVioMany(const io::EurocSequence& seq, const SequenceVioOptions& options,
+                                          const std::vector<EstimatorOptions>& estimators);
+
 }  // namespace palsim::vio
