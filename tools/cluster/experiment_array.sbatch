@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
-# A palsim experiment as a Slurm job array: one array task per run of the jobs file.
+# A palsim experiment as a Slurm job array: one array task per line (job) of the jobs file.
 #
 #   palsim experiment fov-sweep --out /shared/exp --jobs-file /shared/exp/jobs.txt   # on the login node
 #   sbatch --array=1-$(wc -l < /shared/exp/jobs.txt) tools/cluster/experiment_array.sbatch /shared/exp/jobs.txt
 #   palsim experiment fov-sweep --out /shared/exp --collect                           # when all are done
 #
-# Task k runs line k of the jobs file (`palsim experiment run DIR RUN_ID`). A run works in a
+# Task k runs line k of the jobs file (`palsim experiment run DIR RUN_ID...`: the unfinished runs of
+# one sequence, its bands decoded once; `--bands-per-job N` when writing the file makes smaller
+# tasks, N runs each, for a shorter --time). A run works in a
 # temporary folder and is renamed into place when complete, so a task that is killed or fails leaves
 # nothing that looks finished: resubmit the tasks that failed (sacct shows them), or write a new
 # jobs file (it lists only the unfinished runs) and submit that. Runs of the same sequence render it
@@ -22,6 +24,6 @@ jobs_file=${1:?usage: sbatch --array=1-N experiment_array.sbatch JOBS_FILE}
 line=$(sed -n "${SLURM_ARRAY_TASK_ID:?not inside a Slurm array}p" "$jobs_file")
 [[ -n "$line" ]] || { echo "no line ${SLURM_ARRAY_TASK_ID} in $jobs_file" >&2; exit 1; }
 echo "task ${SLURM_ARRAY_TASK_ID}: $line"
-# The line is palsim's own output: a binary path, the subcommand and two arguments without spaces.
+# The line is palsim's own output: a binary path, the subcommand and arguments without spaces.
 read -r -a argv <<< "$line"
 exec "${argv[@]}"
