@@ -22,11 +22,12 @@ class ProgressBar {
     const double rate = elapsed_s > 0 ? double(done) / elapsed_s : 0;
     const double eta = rate > 0 ? double(total - done) / rate : 0;
     const double frac = total > 0 ? double(done) / double(total) : 1;
+    const std::string speed = rateText(rate);
     if (tty_) {
       const int width = 30, fill = int(frac * width + 0.5);
-      std::fprintf(stderr, "\r%s [%s%s] %lld/%lld %s  %.1f %s/s  ETA %s ", label_.c_str(), std::string(fill, '#').c_str(),
-                   std::string(width - fill, '.').c_str(), (long long)done, (long long)total, unit_.c_str(), rate,
-                   unit_.c_str(), clock(eta).c_str());
+      std::fprintf(stderr, "\r%s [%s%s] %lld/%lld %s  %s  ETA %s ", label_.c_str(), std::string(fill, '#').c_str(),
+                   std::string(width - fill, '.').c_str(), (long long)done, (long long)total, unit_.c_str(),
+                   speed.c_str(), clock(eta).c_str());
       if (done == total) std::fputc('\n', stderr);
       std::fflush(stderr);
       return;
@@ -35,13 +36,24 @@ class ProgressBar {
     if (done == total || decile > last_decile_ || elapsed_s - last_print_s_ >= 30) {
       last_decile_ = decile;
       last_print_s_ = elapsed_s;
-      std::fprintf(stderr, "%s: %lld/%lld %s (%.0f %%), %.1f %s/s, elapsed %s, ETA %s\n", label_.c_str(), (long long)done,
-                   (long long)total, unit_.c_str(), 100 * frac, rate, unit_.c_str(), clock(elapsed_s).c_str(),
+      std::fprintf(stderr, "%s: %lld/%lld %s (%.0f %%), %s, elapsed %s, ETA %s\n", label_.c_str(), (long long)done,
+                   (long long)total, unit_.c_str(), 100 * frac, speed.c_str(), clock(elapsed_s).c_str(),
                    clock(eta).c_str());
     }
   }
 
  private:
+  // Items a second, or a minute or an hour when fewer (an experiment's runs: "3.2 runs/min").
+  std::string rateText(double rate) const {
+    char buf[64];
+    if (rate >= 1 || rate <= 0)
+      std::snprintf(buf, sizeof buf, "%.1f %s/s", rate, unit_.c_str());
+    else if (rate * 60 >= 1)
+      std::snprintf(buf, sizeof buf, "%.1f %s/min", rate * 60, unit_.c_str());
+    else
+      std::snprintf(buf, sizeof buf, "%.1f %s/h", rate * 3600, unit_.c_str());
+    return buf;
+  }
   static std::string clock(double s) {
     const long t = long(s + 0.5);
     char buf[32];
