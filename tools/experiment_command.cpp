@@ -829,6 +829,9 @@ void collect(const fs::path& dir, const std::vector<External>& externals, bool q
   if (c.kind == "fov-sweep")
     draw({"band-sweep", (dir / "table.csv").string(), (dir / "plots/band_sweep.png").string()}, "band_sweep.png",
          "ATE against the band (mean ± std over the runs)");
+  if (c.kind == "table2")
+    draw({"table2", (dir / "table.csv").string(), (dir / "plots/table2.png").string()}, "table2.png",
+         "ATE, RPEt and RPEr per sequence, one bar per band or estimator");
   // Per sequence of the first seed: its trajectory and relative errors in the first band.
   for (const RunResult& r : rs) {
     if (!r.finished || !r.scored || r.id.band.label != c.bands.front().label || r.id.seed != c.seeds.front()) continue;

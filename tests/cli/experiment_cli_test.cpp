@@ -250,6 +250,9 @@ TEST(ExperimentCli, Table2RowsAndAnExternalEstimator) {
   // report.html: the mean row in bold, not as markdown asterisks.
   const std::string html = readFile(out / "report.html");
   EXPECT_NE(html.find("<td> <b>mean</b> </td>"), std::string::npos) << html;
+  // The per-sequence bars, from the table with the external's column.
+  EXPECT_TRUE(fs::exists(out / "plots" / "table2.png"));
+  EXPECT_NE(html.find("<img src=\"plots/table2.png\">"), std::string::npos) << html;
   EXPECT_EQ(html.find("**"), std::string::npos) << html;
   fs::remove_all(dir);
 }

@@ -127,6 +127,27 @@ TEST_F(PlotScriptTest, DrawsTheBandSweepFromASmallCsv) {
   EXPECT_FALSE(fs::exists(path("c.png")));
 }
 
+TEST_F(PlotScriptTest, DrawsTable2FromASmallCsv) {
+  const std::string header =
+      "sequence,full_ate_m,full_rpet_pct,full_rper_deg_per_m,full_failures,40-90_ate_m,40-90_rpet_pct,"
+      "40-90_rper_deg_per_m,40-90_failures\n";
+  std::ofstream(path("t2.csv")) << header << "s1,0.003,0.05,0.008,0,0.004,0.06,0.01,0\n"
+                                << "s2,0.002,0.04,0.007,0,nan,nan,nan,1\nmean,0.0025,0.045,0.0075,nan,0.004,0.06,0.01,nan\n";
+  ASSERT_EQ(errorOf({"table2", path("t2.csv"), path("a.png")}), "");
+  runPlotScript(kPlots, {"table2", path("t2.csv"), path("b.png")});
+  EXPECT_EQ(png(path("a.png")), png(path("b.png")));
+  std::ofstream(path("short.csv")) << "sequence,full_ate_m,full_rpet_pct\ns1,0.003,0.05\n";
+  const std::string missing = errorOf({"table2", path("short.csv"), path("c.png")});
+  EXPECT_NE(missing.find(path("short.csv") + ": line 1: missing column full_rper_deg_per_m"), std::string::npos)
+      << missing;
+  std::ofstream(path("bad.csv")) << header << "s1,0.003,0.05,0.008,0,0.004,0.06,tiny,0\n";
+  const std::string bad = errorOf({"table2", path("bad.csv"), path("c.png")});
+  EXPECT_NE(bad.find(path("bad.csv") + ": line 2: column '40-90_rper_deg_per_m': expected a number, got 'tiny'"),
+            std::string::npos)
+      << bad;
+  EXPECT_FALSE(fs::exists(path("c.png")));
+}
+
 TEST_F(PlotScriptTest, BadJsonNamesTheFile) {
   std::ofstream(path("broken.json")) << "{\"trajectory\": [1, 2,";
   const std::string broken = errorOf({"trajectory", path("broken.json"), path("t.png")});

@@ -13,6 +13,7 @@ the first ground-truth stamp ("time [s] from the start"), as every time in the J
   features JSON OUT.png     tracked features, landmarks and the negative-plane share per frame
   online JSON OUT.png       td estimate vs truth, extrinsic rotation and translation errors over time
   band-sweep CSV OUT.png    ATE (and RPE) mean +- std per band of a band sweep
+  table2 CSV OUT.png        ATE and RPE per sequence, one bar per band or estimator (Table II)
   report JSON DIR KIND...   several of the JSON pictures at once: DIR/KIND.png for each KIND
 
 JSON: `palsim eval --json` (the trajectory pictures) or the eval-vio report.json (all of them);
@@ -470,6 +471,70 @@ def plot_band_sweep(path, out):
     save(fig, out)
 
 
+TABLE2_METRICS = (('ate_m', 'ATE [m]'), ('rpet_pct', 'RPEt [%]'), ('rper_deg_per_m', 'RPEr [deg/m]'))
+TABLE2_COLORS = (EST_COLOR, '#3182bd', '#31a354', '#756bb1', '#636363', '#e7ba52')
+
+
+def read_table2_csv(path):
+    """Table II's table.csv: a sequence column, then NAME_ate_m, NAME_rpet_pct, NAME_rper_deg_per_m and
+    NAME_failures for each band or estimator NAME; the row 'mean' is the average."""
+    try:
+        with open(path, newline='', encoding='utf-8') as f:
+            rows = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
+    except OSError as e:
+        raise PlotError('%s: cannot read the file (%s)' % (path, e.strerror or e))
+    if not rows:
+        raise PlotError('%s: empty, expected the header sequence,NAME_ate_m,...' % path)
+    header = [c.strip().lstrip('#') for c in rows[0]]
+    if header[0] != 'sequence':
+        raise PlotError("%s: line 1: expected the first column 'sequence', got '%s'" % (path, header[0]))
+    names = [c[:-len('_ate_m')] for c in header if c.endswith('_ate_m')]
+    if not names:
+        raise PlotError('%s: line 1: no NAME_ate_m column' % path)
+    for n in names:
+        for key, _ in TABLE2_METRICS:
+            if n + '_' + key not in header:
+                raise PlotError('%s: line 1: missing column %s_%s' % (path, n, key))
+    seqs, values = [], {(n, k): [] for n in names for k, _ in TABLE2_METRICS}
+    for line, r in enumerate(rows[1:], start=2):
+        if len(r) != len(header):
+            raise PlotError('%s: line %d: expected %d columns, got %d' % (path, line, len(header), len(r)))
+        seqs.append(r[0].strip())
+        for n in names:
+            for key, _ in TABLE2_METRICS:
+                col = n + '_' + key
+                text = r[header.index(col)].strip()
+                try:
+                    values[(n, key)].append(float(text) if text.lower() not in ('', 'nan', 'null') else math.nan)
+                except ValueError:
+                    raise PlotError("%s: line %d: column '%s': expected a number, got '%s'" % (path, line, col, text))
+    if not seqs:
+        raise PlotError('%s: no sequence rows' % path)
+    return seqs, names, values
+
+
+def plot_table2(path, out):
+    seqs, names, values = read_table2_csv(path)
+    x = np.arange(len(seqs))
+    width = 0.8 / len(names)
+    fig, axes = new_figure(len(TABLE2_METRICS), 2.4, 'Table II: per sequence and the mean, one bar per band or '
+                           'estimator; no bar: no trajectory (%s)' % os.path.basename(path), sharex=True)
+    for ax, (key, ylabel) in zip(axes, TABLE2_METRICS):
+        for k, n in enumerate(names):
+            v = np.array(values[(n, key)])
+            ax.bar(x - 0.4 + width * (k + 0.5), np.nan_to_num(v), width, color=TABLE2_COLORS[k % len(TABLE2_COLORS)],
+                   label=n if key == TABLE2_METRICS[0][0] else None)
+        ax.set_ylabel(ylabel)
+        ax.set_xlim(-0.5, len(seqs) - 0.5)
+        if 'mean' in seqs:
+            ax.axvline(seqs.index('mean') - 0.5, color=GT_COLOR, lw=0.8)
+    axes[0].legend(loc='upper left', ncol=len(names), fontsize=8)
+    axes[-1].set_xticks(x)
+    axes[-1].set_xticklabels(seqs, rotation=30, ha='right')
+    axes[-1].set_xlabel('sequence')
+    save(fig, out)
+
+
 JSON_PLOTS = {
     'trajectory': plot_trajectory,
     'rpe': plot_rpe,
@@ -480,7 +545,7 @@ JSON_PLOTS = {
     'online': plot_online,
 }
 
-USAGE = 'usage: palsim_plots.py {%s} JSON OUT.png | band-sweep CSV OUT.png | report JSON DIR KIND...' % (
+USAGE = 'usage: palsim_plots.py {%s} JSON OUT.png | band-sweep CSV OUT.png | table2 CSV OUT.png | report JSON DIR KIND...' % (
     '|'.join(JSON_PLOTS))
 
 
@@ -492,6 +557,8 @@ def main(argv):
     try:
         if command == 'band-sweep' and len(args) == 2:
             plot_band_sweep(args[0], args[1])
+        elif command == 'table2' and len(args) == 2:
+            plot_table2(args[0], args[1])
         elif command in JSON_PLOTS and len(args) == 2:
             JSON_PLOTS[command](Doc(args[0], load_json(args[0])), args[1])
         elif command == 'report' and len(args) >= 3:
