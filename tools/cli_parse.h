@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -29,6 +30,14 @@ inline std::pair<double, double> parseRange(const std::string& text, const std::
   } catch (const std::exception&) {
     throw InputError(option + " '" + text + "': expected MIN:MAX (two numbers separated by a colon)");
   }
+}
+
+/// A band's label in file and folder names: "MIN-MAX" in degrees (40-120, 42.5-90). `palsim vio`
+/// names a --band's output folder with it ({band}) and `palsim experiment` its runs, which must agree.
+inline std::string bandLabel(double min_deg, double max_deg) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g-%g", min_deg, max_deg);
+  return buf;
 }
 
 }  // namespace palsim::cli

@@ -33,6 +33,7 @@
 #include "sim/sequence/strict_yaml.h"
 #include "tools/cli_common.h"
 #include "tools/cli_files.h"
+#include "tools/cli_parse.h"
 #include "tools/progress.h"
 #include "trajectories/metrics.h"
 #include "trajectories/trajectory_io.h"
@@ -69,15 +70,6 @@ struct ExperimentConfig {
   std::string vio_config;     ///< a vio.yaml (default: config/vio/experiment.yaml; empty: the VIO's defaults)
   std::string sequences_dir;  ///< empty: DIR/sequences
 };
-
-std::string bandLabel(double a, double b) {
-  auto n = [](double x) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%g", x);
-    return std::string(buf);
-  };
-  return n(a) + "-" + n(b);
-}
 
 std::vector<std::string> defaultProfiles() {
   std::vector<std::string> p;
@@ -459,17 +451,18 @@ void runOne(const fs::path& dir, const std::vector<std::string>& run_ids, int th
   const fs::path seq = ensureSequence(c, dir, runs.front());
   const std::string suffix = ".tmp-" + std::to_string(::getpid());
   const fs::path seq_runs = runDir(dir, runs.front()).parent_path();
+  auto tmpOf = [&](const RunId& r) { return seq_runs / (r.band.label + suffix); };
   std::vector<std::string> cmd = {selfExe(), "vio", seq.string(), "--config", (dir / "vio.yaml").string(), "--out",
                                   (seq_runs / ("{band}" + suffix) / "est.tum").string(), "-q"};
   if (threads > 0) cmd.insert(cmd.end(), {"--threads", std::to_string(threads)});
   for (const RunId& r : runs) {
-    const fs::path tmp = seq_runs / (r.band.label + suffix);
+    const fs::path tmp = tmpOf(r);
     fs::remove_all(tmp);
     fs::create_directories(tmp);
     cmd.insert(cmd.end(), {"--band", r.band.deg ? std::to_string(r.band.deg->first) + ":" + std::to_string(r.band.deg->second)
                                                 : std::string("full")});
   }
-  const fs::path first_tmp = seq_runs / (runs.front().band.label + suffix);
+  const fs::path first_tmp = tmpOf(runs.front());
   const int rc = waitFor(spawn(cmd, (first_tmp / "vio.log").string()));
   if (rc != 0)
     throw InputError(runs.front().seq() + ": palsim vio exited with " + std::to_string(rc) + " (its log: " +
@@ -477,11 +470,11 @@ void runOne(const fs::path& dir, const std::vector<std::string>& run_ids, int th
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // The log of the process goes into each of its runs.
   for (const RunId& r : runs) {
-    const fs::path tmp = seq_runs / (r.band.label + suffix);
+    const fs::path tmp = tmpOf(r);
     if (tmp != first_tmp) fs::copy_file(first_tmp / "vio.log", tmp / "vio.log", fs::copy_options::overwrite_existing);
   }
   for (const RunId& r : runs) {
-    const fs::path tmp = seq_runs / (r.band.label + suffix);
+    const fs::path tmp = tmpOf(r);
     eval::VioRunScore score = eval::scoreVioRun(seq.string(), tmp.string());
     nlohmann::ordered_json j = score.toJson();
     const fs::path final_dir = runDir(dir, r);

@@ -312,9 +312,7 @@ BandArg parseBand(const std::string& text) {
   const auto deg = parseRange(text, "--band");
   if (!(deg.first >= 0 && deg.first < deg.second && deg.second <= 180))
     throw InputError("--band '" + text + "': expected 0 <= MIN < MAX <= 180 degrees, or full");
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g-%g", deg.first, deg.second);
-  return {buf, deg};
+  return {bandLabel(deg.first, deg.second), deg};
 }
 
 std::string withBand(std::string path, const std::string& label) {
@@ -446,12 +444,18 @@ void runVioCommand(const VioCliOptions& o) {
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
+  // Each band's trajectory file and run folder.
+  std::vector<fs::path> outs, dirs;
+  for (const BandArg& b : bands) {
+    outs.push_back(withBand(o.out, b.label));
+    dirs.push_back(outs.back().has_parent_path() ? outs.back().parent_path() : fs::path("."));
+  }
+
   // Outputs, all or nothing (every band's).
   std::vector<std::pair<std::string, std::string>> files;
   for (std::size_t i = 0; i < bands.size(); ++i) {
-    const std::string out_i = withBand(o.out, bands[i].label);
-    const fs::path out(out_i);
-    const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
+    const std::string out_i = outs[i].string();
+    const fs::path& dir = dirs[i];
     std::error_code ec;
     fs::create_directories(dir, ec);
     if (ec) throw InputError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
@@ -473,9 +477,7 @@ void runVioCommand(const VioCliOptions& o) {
     throw InputError("--report: " + o.seq + " has no ground truth (groundtruth.tum, mav0/state_groundtruth_estimate0/)");
   for (std::size_t i = 0; i < bands.size(); ++i) {
     const vio::SequenceVioResult& r = results[i];
-    const std::string out_i = withBand(o.out, bands[i].label);
-    const fs::path out(out_i);
-    const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
+    const fs::path& dir = dirs[i];
     if (bands.size() > 1) std::printf("\n== band %s ==\n", bands[i].label.c_str());
     Summary s;
     std::map<std::string, int> failures;
@@ -494,11 +496,11 @@ void runVioCommand(const VioCliOptions& o) {
                 s.first_init_s, s.failures);
     for (const auto& [why, n] : failures) std::printf("  failure x%d: %s\n", n, why.c_str());
     printTiming(r.frames);
-    std::printf("wrote %s, %s, %s, %s\n", out_i.c_str(), (dir / "frames.csv").c_str(), (dir / "init.csv").c_str(),
+    std::printf("wrote %s, %s, %s, %s\n", outs[i].c_str(), (dir / "frames.csv").c_str(), (dir / "init.csv").c_str(),
                 (dir / "vio.yaml").c_str());
     if (has_truth) {
       eval::VioReportOptions ro;
-      ro.est_file = out.filename().string();
+      ro.est_file = outs[i].filename().string();
       const eval::VioRunScore score = eval::scoreVioRun(o.seq, dir.string(), ro);
       const std::string report = withBand(o.report, bands[i].label);
       if (!report.empty()) eval::writeVioReport(score, report, {plotScriptPath(), ""});

@@ -83,6 +83,8 @@ cv::Mat frameImage(const io::EurocSequence& seq, const SequenceVioOptions& optio
 }  // namespace
 
 SequenceVioResult runVio(const io::EurocSequence& seq, const SequenceVioOptions& options) {
+  // Serial: runVioMany's loop with one estimator.
+  if (!options.pipelined) return std::move(runVioMany(seq, options, {options.estimator}).front());
   checkSequence(seq);
   const auto [first, end] = frameRange(seq, options.first_frame, options.end_frame, options.images, "runVio");
   Estimator est(seq.calibration->camera, bodyFromCamera(seq), seq.td_s, options.estimator);
@@ -92,76 +94,66 @@ SequenceVioResult runVio(const io::EurocSequence& seq, const SequenceVioOptions&
   double read_ms = 0;
   auto image = [&](std::int64_t k) { return frameImage(seq, options, first, k, &read_ms); };
 
-  if (!options.pipelined) {
-    std::size_t fed = 0;
-    for (std::int64_t k = first; k < end; ++k) {
-      for (; fed < imu_end[std::size_t(k - first)]; ++fed) est.addImu(toVio(seq.imu[fed]));
-      const cv::Mat img = image(k);
-      result.frames.push_back(est.addImage(seq.images[std::size_t(k)].t_ns, img));
-      if (options.progress) options.progress(k - first + 1, end - first);
-    }
-  } else {
-    // Front end on its own thread, one or two frames ahead of the back end (this thread).
-    struct Item {
-      TrackedFrame tracked;
-      double frontend_ms = 0;
-    };
-    std::mutex m;
-    std::condition_variable cv_push, cv_pop;
-    std::deque<Item> queue;
-    bool stop = false, done = false;
-    std::exception_ptr error;
-    std::thread frontend([&] {
-      try {
-        std::size_t fed = 0;
-        for (std::int64_t k = first; k < end; ++k) {
-          for (; fed < imu_end[std::size_t(k - first)]; ++fed) est.addImuFrontend(toVio(seq.imu[fed]));
-          const cv::Mat img = image(k);
-          const auto t0 = std::chrono::steady_clock::now();
-          Item it{est.tracker().track(seq.images[std::size_t(k)].t_ns, img), 0};
-          it.frontend_ms = msSince(t0);
-          std::unique_lock<std::mutex> lock(m);
-          cv_push.wait(lock, [&] { return stop || queue.size() < 2; });
-          if (stop) return;
-          queue.push_back(std::move(it));
-          cv_pop.notify_one();
-        }
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(m);
-        error = std::current_exception();
-      }
-      std::lock_guard<std::mutex> lock(m);
-      done = true;
-      cv_pop.notify_one();
-    });
+  // Front end on its own thread, one or two frames ahead of the back end (this thread).
+  struct Item {
+    TrackedFrame tracked;
+    double frontend_ms = 0;
+  };
+  std::mutex m;
+  std::condition_variable cv_push, cv_pop;
+  std::deque<Item> queue;
+  bool stop = false, done = false;
+  std::exception_ptr error;
+  std::thread frontend([&] {
     try {
       std::size_t fed = 0;
       for (std::int64_t k = first; k < end; ++k) {
-        Item it;
-        {
-          std::unique_lock<std::mutex> lock(m);
-          cv_pop.wait(lock, [&] { return !queue.empty() || done; });
-          if (queue.empty()) break;  // the front end stopped early (its error is rethrown below)
-          it = std::move(queue.front());
-          queue.pop_front();
-          cv_push.notify_one();
-        }
-        for (; fed < imu_end[std::size_t(k - first)]; ++fed) est.addImuBackend(toVio(seq.imu[fed]));
-        result.frames.push_back(est.addTracked(std::move(it.tracked), it.frontend_ms));
-        if (options.progress) options.progress(k - first + 1, end - first);
+        for (; fed < imu_end[std::size_t(k - first)]; ++fed) est.addImuFrontend(toVio(seq.imu[fed]));
+        const cv::Mat img = image(k);
+        const auto t0 = std::chrono::steady_clock::now();
+        Item it{est.tracker().track(seq.images[std::size_t(k)].t_ns, img), 0};
+        it.frontend_ms = msSince(t0);
+        std::unique_lock<std::mutex> lock(m);
+        cv_push.wait(lock, [&] { return stop || queue.size() < 2; });
+        if (stop) return;
+        queue.push_back(std::move(it));
+        cv_pop.notify_one();
       }
     } catch (...) {
+      std::lock_guard<std::mutex> lock(m);
+      error = std::current_exception();
+    }
+    std::lock_guard<std::mutex> lock(m);
+    done = true;
+    cv_pop.notify_one();
+  });
+  try {
+    std::size_t fed = 0;
+    for (std::int64_t k = first; k < end; ++k) {
+      Item it;
       {
-        std::lock_guard<std::mutex> lock(m);
-        stop = true;
+        std::unique_lock<std::mutex> lock(m);
+        cv_pop.wait(lock, [&] { return !queue.empty() || done; });
+        if (queue.empty()) break;  // the front end stopped early (its error is rethrown below)
+        it = std::move(queue.front());
+        queue.pop_front();
         cv_push.notify_one();
       }
-      frontend.join();
-      throw;
+      for (; fed < imu_end[std::size_t(k - first)]; ++fed) est.addImuBackend(toVio(seq.imu[fed]));
+      result.frames.push_back(est.addTracked(std::move(it.tracked), it.frontend_ms));
+      if (options.progress) options.progress(k - first + 1, end - first);
+    }
+  } catch (...) {
+    {
+      std::lock_guard<std::mutex> lock(m);
+      stop = true;
+      cv_push.notify_one();
     }
     frontend.join();
-    if (error) std::rethrow_exception(error);
+    throw;
   }
+  frontend.join();
+  if (error) std::rethrow_exception(error);
   result.read_ms = read_ms;
   result.inits = est.initRecords();
   return result;
